@@ -1,0 +1,157 @@
+"""The step function: one root tick of a tree over explicit state.
+
+``Engine(tree).step(state, leaves, mode)`` loads ``state``, ticks the root once the
+way BT.CPP's ``tickOnce``/``tickExactlyOnce`` does, and returns the new state with the
+leaf events of each pass. The engine is reusable and keeps nothing between calls that a
+caller could observe: the same (state, leaf results) always give the same answer.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+from carve.errors import CarveError
+from carve.model.ir import Node, Tree
+from carve.runtime.blackboard import ScopeResolver
+from carve.runtime.machine import HALTED, LeafEvent, Leaves, Machine, TickError, TickMode
+from carve.runtime.nodes.base import Runner
+from carve.runtime.nodes.leaves import ExternalLeafRunner
+from carve.runtime.nodes.timers import TimerRunner
+from carve.runtime.registry import runner_factory
+from carve.runtime.state import TreeState, Value
+from carve.runtime.status import FAILURE, RUNNING, SUCCESS, Status
+
+_OUTCOME = {int(Status.SUCCESS): "S", int(Status.FAILURE): "F", int(Status.RUNNING): "R", HALTED: "H"}
+
+
+@dataclass(frozen=True, slots=True)
+class TickResult:
+    """What one root tick did: the root's status and the leaf events of each pass."""
+
+    status: Status
+    passes: tuple[tuple[LeafEvent, ...], ...]
+
+    @property
+    def events(self) -> tuple[LeafEvent, ...]:
+        return tuple(event for events in self.passes for event in events)
+
+
+class Engine:
+    """A compiled tree: runners for every node over one working :class:`Machine`.
+
+    ``max_passes`` bounds the wake-up re-ticks inside one ``tickOnce`` (BT.CPP would
+    loop forever, e.g. on a Repeat of -1 cycles over a synchronous child).
+    """
+
+    def __init__(self, tree: Tree, enums: Mapping[str, int] | None = None, max_passes: int = 10_000) -> None:
+        self.tree = tree
+        self.max_passes = max_passes
+        self.resolver = ScopeResolver(tree)
+        self.machine = Machine(self.resolver, dict(tree.enums) | dict(enums or {}))
+        runners: dict[int, Runner] = {}
+        self.root = self._build(tree.root, runners)
+        self.runners = [runners[uid] for uid in sorted(runners)]
+        self.timers = [r for r in self.runners if isinstance(r, TimerRunner)]
+        self._names = {node.uid: node.name for node in tree.nodes}
+
+    def _build(self, node: Node, runners: dict[int, Runner]) -> Runner:
+        children = [self._build(child, runners) for child in node.children]
+        factory = runner_factory(node.id)
+        runner: Runner
+        if factory is not None:
+            runner = factory(node, self.machine, children)
+        elif not node.children:
+            model = self.tree.model(node.id)
+            defaults = {p.name: p.default for p in model.ports if p.default is not None} if model else {}
+            runner = ExternalLeafRunner(node, self.machine, children, defaults)
+        else:
+            raise CarveError(f"node type '{node.id}' has no registered semantics", node.location,
+                             expected="a runner registered with carve.runtime.registry.register_runner")
+        runners[node.uid] = runner
+        return runner
+
+    def initial_state(self, entries: Mapping[str, Value] | None = None, now_ms: int = 0) -> TreeState:
+        """The state of a tree that was never ticked, with root-blackboard ``entries``."""
+        size = len(self.tree.nodes) + 1
+        memory = [None] * size
+        for runner in self.runners:
+            memory[runner.uid] = runner.initial_memory()  # type: ignore[call-overload]
+        board: dict[str, Value] = dict(self.resolver.initial_entries())
+        board.update(entries or {})
+        return TreeState((0,) * size, tuple(memory), tuple(sorted(board.items())), now_ms, False, 0)
+
+    def step(self, state: TreeState, leaves: Leaves, mode: TickMode = TickMode.ONCE) -> tuple[TreeState, TickResult]:
+        """One root tick from ``state``; ``leaves`` answers the external leaves."""
+        m = self._load(state, leaves)
+        root = self.root
+        passes: list[tuple[LeafEvent, ...]] = []
+        try:
+            self._fire_timers()
+            status = root.execute()
+            passes.append(self._take_events())
+            if mode is TickMode.ONCE:
+                while status == RUNNING:
+                    self._fire_timers()
+                    if not m.wake_up:
+                        break
+                    m.wake_up = False
+                    if len(passes) >= self.max_passes:
+                        raise TickError(f"tickOnce did not return after {self.max_passes} passes", root.node.location,
+                                        expected="a tree that stops re-ticking itself (BT.CPP would loop forever)")
+                    status = root.execute()
+                    passes.append(self._take_events())
+            else:
+                self._fire_timers()
+                passes[-1] = passes[-1] + self._take_events()
+            if status == SUCCESS or status == FAILURE:
+                m.status[root.uid] = 0
+        finally:
+            m.leaves = None
+        return self._save(state.ticks + 1), TickResult(Status(status), tuple(passes))
+
+    def halt_tree(self, state: TreeState, leaves: Leaves) -> tuple[TreeState, tuple[LeafEvent, ...]]:
+        """BT.CPP's Tree::haltTree: halt the root, then every node, whatever its status."""
+        m = self._load(state, leaves)
+        try:
+            self.root.halt_node()
+            for runner in self.runners:
+                runner.halt_node()
+            m.status[self.root.uid] = 0
+        finally:
+            m.leaves = None
+        return self._save(state.ticks), self._take_events()
+
+    def storage_key(self, key: str, scope: int = 0) -> str:
+        """Where the entry ``key`` of a scope (0 = root blackboard) is stored."""
+        return self.resolver.resolve(scope, key)
+
+    def _fire_timers(self) -> None:
+        for timer in self.timers:
+            timer.fire()
+
+    def _take_events(self) -> tuple[LeafEvent, ...]:
+        m = self.machine
+        if not m.events:
+            return ()
+        names = self._names
+        events = tuple(LeafEvent(uid, names[uid], _OUTCOME[code]) for uid, code in m.events)
+        m.events.clear()
+        return events
+
+    def _load(self, state: TreeState, leaves: Leaves) -> Machine:
+        m = self.machine
+        m.status[:] = state.status
+        m.memory[:] = state.memory
+        m.blackboard.clear()
+        m.blackboard.update(state.blackboard)
+        m.now_ms = state.now_ms
+        m.wake_up = state.wake_up
+        m.events.clear()
+        m.leaves = leaves
+        return m
+
+    def _save(self, ticks: int) -> TreeState:
+        m = self.machine
+        return TreeState(tuple(m.status), tuple(m.memory), tuple(sorted(m.blackboard.items())), m.now_ms,
+                         m.wake_up, ticks)

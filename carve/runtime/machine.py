@@ -1,0 +1,143 @@
+"""The working area of one tree while it is ticked, and what leaves see of it.
+
+:class:`Machine` holds the mutable arrays the node runners read and write during a
+tick (statuses, node memory, blackboard, clock, wake-up flag, events). The pure step
+function in :mod:`carve.runtime.engine` loads a :class:`TreeState` into it, ticks, and
+saves the result: the machine never outlives a step as far as callers can tell.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Callable, Hashable, Protocol
+
+from carve.errors import CarveError
+from carve.model.ir import Node, PortKind
+from carve.runtime.blackboard import ScopeResolver
+from carve.runtime.state import Value
+from carve.runtime.status import Status
+
+if TYPE_CHECKING:
+    from carve.runtime.nodes.base import Runner
+
+#: Event code of a RUNNING leaf that was halted (the other codes are statuses).
+HALTED = -1
+
+
+class TickMode(enum.Enum):
+    """BT.CPP's two ways of ticking the root."""
+
+    ONCE = "once"  # Tree::tickOnce(): re-tick while RUNNING and a wake-up was signalled
+    EXACTLY = "exactly"  # Tree::tickExactlyOnce(): one pass
+
+
+class TickError(CarveError):
+    """The tree cannot be ticked further (BT.CPP would throw), at a node's XML line."""
+
+
+class LeafContext(Protocol):
+    """What a leaf's behaviour may read and write while it is ticked or halted."""
+
+    @property
+    def node(self) -> Node: ...
+
+    @property
+    def now_ms(self) -> int: ...
+
+    def get_input(self, port: str) -> Value | None: ...
+
+    def set_output(self, port: str, value: Value) -> None: ...
+
+
+class Leaves(Protocol):
+    """Where external leaves' results come from: a script, a skill, a checker's choice.
+
+    ``tick`` runs when the tree ticks an external leaf and must return RUNNING, SUCCESS
+    or FAILURE (never IDLE); ``halt`` runs when a RUNNING leaf is halted. Neither may
+    tick or halt other nodes.
+    """
+
+    def tick(self, context: LeafContext) -> Status: ...
+
+    def halt(self, context: LeafContext) -> None: ...
+
+
+@dataclass(frozen=True, slots=True)
+class LeafEvent:
+    """An external leaf was ticked (``outcome`` S/F/R) or halted while RUNNING (H)."""
+
+    uid: int
+    name: str
+    outcome: str
+
+    def __str__(self) -> str:
+        return f"{self.name}:{self.outcome}"
+
+
+class Machine:
+    """Mutable arrays shared by the runners of one compiled tree."""
+
+    def __init__(self, resolver: ScopeResolver, enums: dict[str, int]) -> None:
+        self.status: list[int] = []
+        self.memory: list[Hashable] = []
+        self.blackboard: dict[str, Value] = {}
+        self.now_ms = 0
+        self.wake_up = False
+        self.events: list[tuple[int, int]] = []
+        self.leaves: Leaves | None = None
+        self.resolver = resolver
+        self.enums = enums
+        self.runners: list[Runner] = []
+
+    def signal_wake_up(self) -> None:
+        self.wake_up = True
+
+    def port_reader(self, node: Node, name: str, default: str | None = None) -> Callable[[], Value | None]:
+        """A function returning the port's current value (None when unset and no default)."""
+        value = node.port(name)
+        if value is None:
+            return lambda: default
+        if value.kind is PortKind.LITERAL:
+            text = value.text
+            return lambda: text
+        assert value.key is not None
+        key = self.resolver.resolve(node.scope, "@" + value.key if value.kind is PortKind.ROOT_ENTRY else value.key)
+        board = self.blackboard
+
+        def read() -> Value | None:
+            if key not in board:
+                raise TickError(f"port '{name}' of {node.name} reads the entry '{value.text}', which is not set",
+                                node.location)
+            return board[key]
+
+        return read
+
+    def storage_key(self, node: Node, name: str) -> str | None:
+        """The entry a port writes to (``{key}``), or None for a literal port."""
+        value = node.port(name)
+        if value is None or value.key is None:
+            return None
+        return self.resolver.resolve(node.scope, "@" + value.key if value.kind is PortKind.ROOT_ENTRY else value.key)
+
+
+class ScopeEnvironment:
+    """The script language's view of one blackboard scope."""
+
+    __slots__ = ("_machine", "_scope")
+
+    def __init__(self, machine: Machine, scope: int) -> None:
+        self._machine = machine
+        self._scope = scope
+
+    def get(self, key: str) -> Value:
+        return self._machine.blackboard[self._machine.resolver.resolve(self._scope, key)]
+
+    def set(self, key: str, value: Value, create: bool) -> None:
+        storage = self._machine.resolver.resolve(self._scope, key)
+        if not create and storage not in self._machine.blackboard:
+            raise KeyError(key)
+        self._machine.blackboard[storage] = value
+
+    def enum_value(self, name: str) -> int | None:
+        return self._machine.enums.get(name)

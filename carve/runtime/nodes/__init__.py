@@ -1,0 +1,1 @@
+"""Node runners: the tick semantics of each BT.CPP node type, one family per module."""

@@ -1,0 +1,272 @@
+"""Decorators without timers: Inverter, Force*, Repeat, Retry, KeepRunning, RunOnce,
+Precondition, the v3 BlackboardCheck*, and SubTree (a decorator in BT.CPP 4)."""
+
+from __future__ import annotations
+
+from typing import Hashable
+
+from carve.model.expr import compile_program, parse_script
+from carve.model.ir import Node
+from carve.runtime.machine import Machine, TickError
+from carve.runtime.nodes.base import DecoratorRunner, Runner, as_bool, as_int
+from carve.runtime.status import FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS, parse_status
+
+
+class InverterRunner(DecoratorRunner):
+    __slots__ = ()
+
+    def tick(self) -> int:
+        self.m.status[self.uid] = RUNNING
+        result = self.child.execute()
+        if result == SUCCESS:
+            self.reset_child()
+            return FAILURE
+        if result == FAILURE:
+            self.reset_child()
+            return SUCCESS
+        if result == IDLE:
+            raise self.child_returned_idle(self.child)
+        return result
+
+
+class ForceSuccessRunner(DecoratorRunner):
+    __slots__ = ()
+    forced = SUCCESS
+
+    def tick(self) -> int:
+        self.m.status[self.uid] = RUNNING
+        result = self.child.execute()
+        if result == SUCCESS or result == FAILURE:
+            self.reset_child()
+            return self.forced
+        return result
+
+
+class ForceFailureRunner(ForceSuccessRunner):
+    __slots__ = ()
+    forced = FAILURE
+
+
+class RepeatRunner(DecoratorRunner):
+    """Memory: the number of completed cycles."""
+
+    has_memory = True
+    __slots__ = ("_cycles",)
+
+    def __init__(self, node: Node, machine: Machine, children: list[Runner]) -> None:
+        super().__init__(node, machine, children)
+        self._cycles = machine.port_reader(node, "num_cycles")
+
+    def initial_memory(self) -> Hashable:
+        return 0
+
+    def tick(self) -> int:
+        m = self.m
+        cycles = as_int(self._cycles(), self.node, "num_cycles")
+        count: int = m.memory[self.uid]  # type: ignore[assignment]
+        loop = count < cycles or cycles == -1
+        m.status[self.uid] = RUNNING
+        while loop:
+            before = m.status[self.child.uid]
+            result = self.child.execute()
+            if result == SUCCESS:
+                count += 1
+                loop = count < cycles or cycles == -1
+                self.reset_child()
+                if before == IDLE and loop:
+                    m.memory[self.uid] = count
+                    m.wake_up = True
+                    return RUNNING
+            elif result == FAILURE:
+                m.memory[self.uid] = 0
+                self.reset_child()
+                return FAILURE
+            elif result == RUNNING:
+                m.memory[self.uid] = count
+                return RUNNING
+            elif result == SKIPPED:
+                m.memory[self.uid] = count
+                return SKIPPED
+            else:
+                raise self.child_returned_idle(self.child)
+        m.memory[self.uid] = 0
+        return SUCCESS
+
+    def halt(self) -> None:
+        self.m.memory[self.uid] = 0
+        super().halt()
+
+
+class RetryRunner(DecoratorRunner):
+    """Memory: the number of failed attempts."""
+
+    has_memory = True
+    __slots__ = ("_attempts",)
+
+    def __init__(self, node: Node, machine: Machine, children: list[Runner]) -> None:
+        super().__init__(node, machine, children)
+        self._attempts = machine.port_reader(node, "num_attempts")
+
+    def initial_memory(self) -> Hashable:
+        return 0
+
+    def tick(self) -> int:
+        m = self.m
+        attempts = as_int(self._attempts(), self.node, "num_attempts")
+        tries: int = m.memory[self.uid]  # type: ignore[assignment]
+        loop = tries < attempts or attempts == -1
+        m.status[self.uid] = RUNNING
+        while loop:
+            before = m.status[self.child.uid]
+            result = self.child.execute()
+            if result == SUCCESS:
+                m.memory[self.uid] = 0
+                self.reset_child()
+                return SUCCESS
+            if result == FAILURE:
+                tries += 1
+                loop = tries < attempts or attempts == -1
+                self.reset_child()
+                if before == IDLE and loop:
+                    m.memory[self.uid] = tries
+                    m.wake_up = True
+                    return RUNNING
+            elif result == RUNNING:
+                m.memory[self.uid] = tries
+                return RUNNING
+            elif result == SKIPPED:
+                m.memory[self.uid] = tries
+                self.reset_child()
+                return SKIPPED
+            else:
+                raise self.child_returned_idle(self.child)
+        m.memory[self.uid] = 0
+        return FAILURE
+
+    def halt(self) -> None:
+        self.m.memory[self.uid] = 0
+        super().halt()
+
+
+class KeepRunningUntilFailureRunner(DecoratorRunner):
+    __slots__ = ()
+
+    def tick(self) -> int:
+        self.m.status[self.uid] = RUNNING
+        result = self.child.execute()
+        if result == FAILURE:
+            self.reset_child()
+            return FAILURE
+        if result == SUCCESS:
+            self.reset_child()
+        return RUNNING
+
+
+class RunOnceRunner(DecoratorRunner):
+    """Memory: the child's first completed status, IDLE until then. Never reset."""
+
+    has_memory = True
+    __slots__ = ("_then_skip",)
+
+    def __init__(self, node: Node, machine: Machine, children: list[Runner]) -> None:
+        super().__init__(node, machine, children)
+        self._then_skip = machine.port_reader(node, "then_skip", "true")
+
+    def initial_memory(self) -> Hashable:
+        return IDLE
+
+    def tick(self) -> int:
+        m = self.m
+        stored: int = m.memory[self.uid]  # type: ignore[assignment]
+        if stored != IDLE:
+            return SKIPPED if as_bool(self._then_skip() or "true", self.node, "then_skip") else stored
+        m.status[self.uid] = RUNNING
+        result = self.child.execute()
+        if result == SUCCESS or result == FAILURE:
+            m.memory[self.uid] = result
+            self.reset_child()
+        return result
+
+
+class PreconditionRunner(DecoratorRunner):
+    """Memory: the child was started (BT.CPP's ``_children_running``; not reset by halt)."""
+
+    has_memory = True
+    __slots__ = ("_condition", "_else")
+
+    def __init__(self, node: Node, machine: Machine, children: list[Runner]) -> None:
+        super().__init__(node, machine, children)
+        port = node.port("if")
+        assert port is not None  # the loader requires it
+        self._condition = compile_program(parse_script(port.text, node.location))
+        otherwise = str(machine.port_reader(node, "else", "FAILURE")() or "FAILURE")
+        status = parse_status(otherwise)
+        if status is None or status == IDLE:
+            raise TickError(f"'else' of {node.name} is not a status", node.location,
+                            expected="SUCCESS, FAILURE, RUNNING or SKIPPED", found=otherwise)
+        self._else = int(status)
+
+    def initial_memory(self) -> Hashable:
+        return False
+
+    def tick(self) -> int:
+        m = self.m
+        started: bool = m.memory[self.uid]  # type: ignore[assignment]
+        if not started:
+            started = as_bool(self._run(self._condition, "if"), self.node, "if")  # type: ignore[arg-type]
+            m.memory[self.uid] = started
+            if not started:
+                return self._else
+        result = self.child.execute()
+        if result == SUCCESS or result == FAILURE:
+            self.reset_child()
+            m.memory[self.uid] = False
+        return result
+
+
+class BlackboardCheckRunner(DecoratorRunner):
+    """v3 BlackboardCheckInt/Double/String: tick the child only when value_A == value_B."""
+
+    __slots__ = ("_a", "_b", "_mismatch", "_kind")
+
+    def __init__(self, node: Node, machine: Machine, children: list[Runner]) -> None:
+        super().__init__(node, machine, children)
+        self._a = machine.port_reader(node, "value_A")
+        self._b = machine.port_reader(node, "value_B")
+        mismatch = parse_status(str(machine.port_reader(node, "return_on_mismatch", "FAILURE")()))
+        self._mismatch = int(mismatch) if mismatch is not None else FAILURE
+        self._kind = node.id.removeprefix("BlackboardCheck")
+
+    def _equal(self) -> bool:
+        a, b = self._a(), self._b()
+        try:
+            if self._kind == "Int":
+                return as_int(a, self.node, "value_A") == as_int(b, self.node, "value_B")
+            if self._kind == "Double":
+                return float(a) == float(b)  # type: ignore[arg-type]
+        except (TypeError, ValueError):
+            return False
+        return str(a) == str(b)
+
+    def tick(self) -> int:
+        status = self.m.status
+        if status[self.uid] == IDLE and not self._equal():
+            return self._mismatch
+        status[self.uid] = RUNNING
+        result = self.child.execute()
+        if result == SUCCESS or result == FAILURE:
+            self.reset_child()
+        return result
+
+
+class SubTreeRunner(DecoratorRunner):
+    __slots__ = ()
+
+    def tick(self) -> int:
+        status = self.m.status
+        if status[self.uid] == IDLE:
+            status[self.uid] = RUNNING
+        result = self.child.execute()
+        if result == SUCCESS or result == FAILURE:
+            self.reset_child()
+        return result

@@ -1,0 +1,136 @@
+"""Sequence and Fallback in all their forms (they are mirror images: swap S and F).
+
+Memory is ``(index of the current child, number of skipped children)``.
+"""
+
+from __future__ import annotations
+
+from typing import Hashable
+
+from carve.runtime.nodes.base import Runner
+from carve.runtime.status import FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS
+
+
+class SequenceRunner(Runner):
+    """Sequence / Fallback: resume at the current child; completion resets the index."""
+
+    has_memory = True
+    __slots__ = ()
+    #: The status that moves to the next child (SUCCESS for a sequence).
+    advance = SUCCESS
+    #: The status that ends the node at once (FAILURE for a sequence).
+    stop = FAILURE
+    #: Yield (wake-up + RUNNING) after a child that started from IDLE advanced.
+    yields = False
+    #: On ``stop``, keep the index and halt only the children from it (SequenceWithMemory).
+    keeps_index = False
+
+    def initial_memory(self) -> Hashable:
+        return (0, 0)
+
+    def tick(self) -> int:
+        m = self.m
+        status = m.status
+        uid = self.uid
+        index, skipped = m.memory[uid]  # type: ignore[misc]
+        if status[uid] == IDLE:
+            skipped = 0
+        status[uid] = RUNNING
+        children = self.children
+        count = len(children)
+        while index < count:
+            child = children[index]
+            before = status[child.uid]
+            result = child.execute()
+            if result == RUNNING:
+                m.memory[uid] = (index, skipped)
+                return RUNNING
+            if result == self.advance:
+                index += 1
+                if self.yields and before == IDLE and index < count:
+                    m.memory[uid] = (index, skipped)
+                    m.wake_up = True
+                    return RUNNING
+            elif result == self.stop:
+                if self.keeps_index:
+                    for i in range(index, count):
+                        self.halt_child(i)
+                    m.memory[uid] = (index, skipped)
+                else:
+                    self.reset_children()
+                    m.memory[uid] = (0, skipped)
+                return result
+            elif result == SKIPPED:
+                index += 1
+                skipped += 1
+            else:
+                raise self.child_returned_idle(child)
+        all_skipped = skipped == count
+        self.reset_children()
+        m.memory[uid] = (0, 0)
+        return SKIPPED if all_skipped else self.advance
+
+    def halt(self) -> None:
+        if not self.keeps_index:
+            self.m.memory[self.uid] = (0, 0)
+        super().halt()
+
+
+class SequenceWithMemoryRunner(SequenceRunner):
+    __slots__ = ()
+    yields = True
+    keeps_index = True
+
+
+class AsyncSequenceRunner(SequenceRunner):
+    __slots__ = ()
+    yields = True
+
+
+class FallbackRunner(SequenceRunner):
+    __slots__ = ()
+    advance = FAILURE
+    stop = SUCCESS
+
+
+class AsyncFallbackRunner(FallbackRunner):
+    __slots__ = ()
+    yields = True
+
+
+class ReactiveSequenceRunner(Runner):
+    """ReactiveSequence / ReactiveFallback: start from the first child on every tick."""
+
+    __slots__ = ()
+    advance = SUCCESS
+    stop = FAILURE
+
+    def tick(self) -> int:
+        status = self.m.status
+        status[self.uid] = RUNNING
+        all_skipped = True
+        children = self.children
+        for index, child in enumerate(children):
+            result = child.execute()
+            if result != SKIPPED:
+                all_skipped = False
+            if result == RUNNING:
+                for i in range(len(children)):
+                    if i != index:
+                        self.halt_child(i)
+                return RUNNING
+            if result == self.stop:
+                self.reset_children()
+                return result
+            if result == SKIPPED:
+                self.halt_child(index)
+            elif result != self.advance:
+                raise self.child_returned_idle(child)
+        self.reset_children()
+        return SKIPPED if all_skipped else self.advance
+
+
+class ReactiveFallbackRunner(ReactiveSequenceRunner):
+    __slots__ = ()
+    advance = FAILURE
+    stop = SUCCESS
