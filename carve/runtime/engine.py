@@ -8,7 +8,7 @@ caller could observe: the same (state, leaf results) always give the same answer
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Mapping
 
 from carve.errors import CarveError
@@ -22,15 +22,30 @@ from carve.runtime.registry import runner_factory
 from carve.runtime.state import TreeState, Value
 from carve.runtime.status import FAILURE, RUNNING, SUCCESS, Status
 
+_STATUSES = tuple(Status)
 _OUTCOME = {int(Status.SUCCESS): "S", int(Status.FAILURE): "F", int(Status.RUNNING): "R", HALTED: "H"}
+
+
+RawEvents = tuple[tuple[int, int], ...]
 
 
 @dataclass(frozen=True, slots=True)
 class TickResult:
-    """What one root tick did: the root's status and the leaf events of each pass."""
+    """What one root tick did: the root's status and the leaf events of each pass.
+
+    Events are kept as ``(uid, code)`` pairs and named only when asked for, so that a
+    tick of a large tree does not pay for objects nobody reads.
+    """
 
     status: Status
-    passes: tuple[tuple[LeafEvent, ...], ...]
+    raw_passes: tuple[RawEvents, ...]
+    names: Mapping[int, str] = field(compare=False, repr=False, default_factory=dict)
+
+    @property
+    def passes(self) -> tuple[tuple[LeafEvent, ...], ...]:
+        names = self.names
+        return tuple(tuple(LeafEvent(uid, names[uid], _OUTCOME[code]) for uid, code in events)
+                     for events in self.raw_passes)
 
     @property
     def events(self) -> tuple[LeafEvent, ...]:
@@ -85,7 +100,7 @@ class Engine:
         """One root tick from ``state``; ``leaves`` answers the external leaves."""
         m = self._load(state, leaves)
         root = self.root
-        passes: list[tuple[LeafEvent, ...]] = []
+        passes: list[RawEvents] = []
         try:
             self._fire_timers()
             status = root.execute()
@@ -108,7 +123,7 @@ class Engine:
                 m.status[root.uid] = 0
         finally:
             m.leaves = None
-        return self._save(state.ticks + 1), TickResult(Status(status), tuple(passes))
+        return self._save(state.ticks + 1), TickResult(_STATUSES[status], tuple(passes), self._names)
 
     def halt_tree(self, state: TreeState, leaves: Leaves) -> tuple[TreeState, tuple[LeafEvent, ...]]:
         """BT.CPP's Tree::haltTree: halt the root, then every node, whatever its status."""
@@ -120,7 +135,9 @@ class Engine:
             m.status[self.root.uid] = 0
         finally:
             m.leaves = None
-        return self._save(state.ticks), self._take_events()
+        names = self._names
+        return self._save(state.ticks), tuple(LeafEvent(uid, names[uid], _OUTCOME[code])
+                                              for uid, code in self._take_events())
 
     def storage_key(self, key: str, scope: int = 0) -> str:
         """Where the entry ``key`` of a scope (0 = root blackboard) is stored."""
@@ -130,14 +147,13 @@ class Engine:
         for timer in self.timers:
             timer.fire()
 
-    def _take_events(self) -> tuple[LeafEvent, ...]:
-        m = self.machine
-        if not m.events:
+    def _take_events(self) -> RawEvents:
+        events = self.machine.events
+        if not events:
             return ()
-        names = self._names
-        events = tuple(LeafEvent(uid, names[uid], _OUTCOME[code]) for uid, code in m.events)
-        m.events.clear()
-        return events
+        taken = tuple(events)
+        events.clear()
+        return taken
 
     def _load(self, state: TreeState, leaves: Leaves) -> Machine:
         m = self.machine

@@ -165,8 +165,11 @@ class Runner:
         self.m.status[child.uid] = IDLE
 
     def reset_children(self) -> None:
-        for index in range(len(self.children)):
-            self.halt_child(index)
+        status = self.m.status
+        for child in self.children:
+            if status[child.uid] == RUNNING:
+                child.halt_node()
+            status[child.uid] = IDLE
 
     def child_returned_idle(self, child: Runner) -> TickError:
         return TickError(f"{child.node.name} returned IDLE to {self.node.name}", child.node.location,

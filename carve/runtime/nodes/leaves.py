@@ -10,6 +10,10 @@ from carve.runtime.state import Value
 from carve.runtime.status import FAILURE, IDLE, RUNNING, SUCCESS, Status
 
 
+#: What an external leaf may return, as the plain ints of the hot path.
+_LEAF_RESULTS = {Status.RUNNING: RUNNING, Status.SUCCESS: SUCCESS, Status.FAILURE: FAILURE}
+
+
 class AlwaysSuccessRunner(Runner):
     __slots__ = ()
 
@@ -114,9 +118,10 @@ class ExternalLeafRunner(Runner):
     def tick(self) -> int:
         leaves = self.m.leaves
         assert leaves is not None
-        result = int(leaves.tick(self))
-        if result != RUNNING and result != SUCCESS and result != FAILURE:
-            raise TickError(f"leaf {self.node.name} returned {Status(result).name}", self.node.location,
+        answer = leaves.tick(self)
+        result = _LEAF_RESULTS.get(answer)
+        if result is None:
+            raise TickError(f"leaf {self.node.name} returned {answer!r}", self.node.location,
                             expected="RUNNING, SUCCESS or FAILURE")
         self.m.events.append((self.uid, result))
         return result

@@ -38,6 +38,7 @@ class SequenceRunner(Runner):
         status[uid] = RUNNING
         children = self.children
         count = len(children)
+        advance, yields = self.advance, self.yields
         while index < count:
             child = children[index]
             before = status[child.uid]
@@ -45,9 +46,9 @@ class SequenceRunner(Runner):
             if result == RUNNING:
                 m.memory[uid] = (index, skipped)
                 return RUNNING
-            if result == self.advance:
+            if result == advance:
                 index += 1
-                if self.yields and before == IDLE and index < count:
+                if yields and before == IDLE and index < count:
                     m.memory[uid] = (index, skipped)
                     m.wake_up = True
                     return RUNNING
@@ -65,10 +66,9 @@ class SequenceRunner(Runner):
                 skipped += 1
             else:
                 raise self.child_returned_idle(child)
-        all_skipped = skipped == count
         self.reset_children()
         m.memory[uid] = (0, 0)
-        return SKIPPED if all_skipped else self.advance
+        return SKIPPED if skipped == count else advance
 
     def halt(self) -> None:
         if not self.keeps_index:
