@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable, Hashable, Protocol
 
 from carve.errors import CarveError
+from carve.model.expr import convert_assigned
 from carve.model.ir import Node, PortKind
 from carve.runtime.blackboard import ScopeResolver
 from carve.runtime.state import Value
@@ -134,10 +135,14 @@ class ScopeEnvironment:
         return self._machine.blackboard[self._machine.resolver.resolve(self._scope, key)]
 
     def set(self, key: str, value: Value, create: bool) -> None:
+        """Store as BT.CPP does: an existing entry keeps its type (ValueError if it cannot)."""
+        board = self._machine.blackboard
         storage = self._machine.resolver.resolve(self._scope, key)
-        if not create and storage not in self._machine.blackboard:
+        current = board.get(storage)
+        if current is None and not create:
             raise KeyError(key)
-        self._machine.blackboard[storage] = value
+        board[storage] = value if current is None or type(current) is type(value) else convert_assigned(
+            current, value, self._machine.enums.get)
 
     def enum_value(self, name: str) -> int | None:
         return self._machine.enums.get(name)

@@ -19,7 +19,7 @@ from __future__ import annotations
 from typing import Callable, ClassVar, Hashable
 
 from carve.errors import CarveError
-from carve.model.expr import ScriptError, compile_program
+from carve.model.expr import ScriptError, compile_program, to_bool
 from carve.model.ir import Node
 from carve.runtime.machine import Machine, ScopeEnvironment, TickError
 from carve.runtime.state import Value
@@ -29,18 +29,24 @@ Script = Callable[[ScopeEnvironment], Value]
 
 
 def as_bool(value: Value, node: Node, what: str) -> bool:
-    """BT.CPP's ``Any::cast<bool>()`` on a script result."""
+    """A script result cast to bool as BT.CPP's ``Any::cast<bool>()`` does."""
+    try:
+        return to_bool(value)
+    except ValueError as fault:
+        raise TickError(f"{what} of {node.name}: {fault}", node.location, expected="a boolean") from None
+
+
+def port_bool(value: Value | None, node: Node, port: str) -> bool:
+    """A port read as bool (BT.CPP's ``convertFromString<bool>``)."""
     if isinstance(value, bool):
         return value
-    if isinstance(value, (int, float)):
-        return value != 0
-    text = value.strip().lower()
-    if text in ("true", "1"):
+    text = str(value).strip()
+    if text in ("true", "True", "TRUE", "1"):
         return True
-    if text in ("false", "0"):
+    if text in ("false", "False", "FALSE", "0"):
         return False
-    raise TickError(f"{what} of {node.name} gave '{value}', which is not a boolean", node.location,
-                    expected="true/false or a number")
+    raise TickError(f"port '{port}' of {node.name} is not a boolean", node.location, expected="true or false",
+                    found=repr(value))
 
 
 def as_int(value: Value | None, node: Node, port: str) -> int:

@@ -6,7 +6,7 @@ from typing import Hashable
 
 from carve.model.ir import Node
 from carve.runtime.machine import Machine, TickError
-from carve.runtime.nodes.base import Runner
+from carve.runtime.nodes.base import Runner, port_bool
 from carve.runtime.state import Value
 from carve.runtime.status import FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS
 
@@ -197,7 +197,7 @@ class TryCatchRunner(Runner):
     def halt(self) -> None:
         m = self.m
         _, _, in_catch = m.memory[self.uid]  # type: ignore[misc]
-        wants_catch = str(self._catch_on_halt()).strip().lower() == "true"
+        wants_catch = port_bool(self._catch_on_halt(), self.node, "catch_on_halt")
         if wants_catch and not in_catch and m.status[self.uid] in (RUNNING, SUCCESS, FAILURE):
             for i in range(len(self.children) - 1):
                 self.halt_child(i)

@@ -8,7 +8,7 @@ from typing import Hashable
 from carve.model.expr import compile_program, parse_script
 from carve.model.ir import Node
 from carve.runtime.machine import Machine, TickError
-from carve.runtime.nodes.base import DecoratorRunner, Runner, as_bool, as_int
+from carve.runtime.nodes.base import DecoratorRunner, Runner, as_bool, as_int, port_bool
 from carve.runtime.status import FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS, parse_status
 
 
@@ -179,7 +179,7 @@ class RunOnceRunner(DecoratorRunner):
         m = self.m
         stored: int = m.memory[self.uid]  # type: ignore[assignment]
         if stored != IDLE:
-            return SKIPPED if as_bool(self._then_skip() or "true", self.node, "then_skip") else stored
+            return SKIPPED if port_bool(self._then_skip(), self.node, "then_skip") else stored
         m.status[self.uid] = RUNNING
         result = self.child.execute()
         if result == SUCCESS or result == FAILURE:
