@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Callable, Hashable, Protocol
+from typing import TYPE_CHECKING, Any, Callable, Protocol
 
 from carve.errors import CarveError
 from carve.model.expr import convert_assigned
@@ -81,7 +81,7 @@ class Machine:
 
     def __init__(self, resolver: ScopeResolver, enums: dict[str, int]) -> None:
         self.status: list[int] = []
-        self.memory: list[Hashable] = []
+        self.memory: list[Any] = []  # per node: hashable data whose shape the node type decides
         self.blackboard: dict[str, Value] = {}
         self.now_ms = 0
         self.wake_up = False

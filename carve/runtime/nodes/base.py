@@ -85,7 +85,7 @@ class Runner:
         self._post: dict[str, Script] = {}
         self._on_halted: Script | None = None
         for script in node.scripts:
-            compiled: Script = compile_program(script.program)  # type: ignore[assignment]
+            compiled: Script = compile_program(script.program)
             if script.attribute == "_onHalted":
                 self._on_halted = compiled
             elif script.attribute.startswith("_on") or script.attribute == "_post":

@@ -23,7 +23,7 @@ class IfThenElseRunner(Runner):
     def tick(self) -> int:
         m = self.m
         m.status[self.uid] = RUNNING
-        branch: int = m.memory[self.uid]  # type: ignore[assignment]
+        branch: int = m.memory[self.uid]
         if branch == 0:
             condition = self.children[0].execute()
             if condition == RUNNING:
@@ -126,7 +126,7 @@ class SwitchRunner(Runner):
                 if value is not None and _cases_equal(variable, value, m.enums):
                     match = index
                     break
-        running: int = m.memory[self.uid]  # type: ignore[assignment]
+        running: int = m.memory[self.uid]
         if running != -1 and running != match:
             self.halt_child(running)
         m.status[self.uid] = RUNNING
@@ -160,7 +160,7 @@ class TryCatchRunner(Runner):
 
     def tick(self) -> int:
         m = self.m
-        index, skipped, in_catch = m.memory[self.uid]  # type: ignore[misc]
+        index, skipped, in_catch = m.memory[self.uid]
         if m.status[self.uid] == IDLE:
             skipped, in_catch = 0, False
         m.status[self.uid] = RUNNING
@@ -196,7 +196,7 @@ class TryCatchRunner(Runner):
 
     def halt(self) -> None:
         m = self.m
-        _, _, in_catch = m.memory[self.uid]  # type: ignore[misc]
+        _, _, in_catch = m.memory[self.uid]
         wants_catch = port_bool(self._catch_on_halt(), self.node, "catch_on_halt")
         if wants_catch and not in_catch and m.status[self.uid] in (RUNNING, SUCCESS, FAILURE):
             for i in range(len(self.children) - 1):

@@ -63,7 +63,7 @@ class RepeatRunner(DecoratorRunner):
     def tick(self) -> int:
         m = self.m
         cycles = as_int(self._cycles(), self.node, "num_cycles")
-        count: int = m.memory[self.uid]  # type: ignore[assignment]
+        count: int = m.memory[self.uid]
         loop = count < cycles or cycles == -1
         m.status[self.uid] = RUNNING
         while loop:
@@ -113,7 +113,7 @@ class RetryRunner(DecoratorRunner):
     def tick(self) -> int:
         m = self.m
         attempts = as_int(self._attempts(), self.node, "num_attempts")
-        tries: int = m.memory[self.uid]  # type: ignore[assignment]
+        tries: int = m.memory[self.uid]
         loop = tries < attempts or attempts == -1
         m.status[self.uid] = RUNNING
         while loop:
@@ -177,7 +177,7 @@ class RunOnceRunner(DecoratorRunner):
 
     def tick(self) -> int:
         m = self.m
-        stored: int = m.memory[self.uid]  # type: ignore[assignment]
+        stored: int = m.memory[self.uid]
         if stored != IDLE:
             return SKIPPED if port_bool(self._then_skip(), self.node, "then_skip") else stored
         m.status[self.uid] = RUNNING
@@ -211,9 +211,9 @@ class PreconditionRunner(DecoratorRunner):
 
     def tick(self) -> int:
         m = self.m
-        started: bool = m.memory[self.uid]  # type: ignore[assignment]
+        started: bool = m.memory[self.uid]
         if not started:
-            started = as_bool(self._run(self._condition, "if"), self.node, "if")  # type: ignore[arg-type]
+            started = as_bool(self._run(self._condition, "if"), self.node, "if")
             m.memory[self.uid] = started
             if not started:
                 return self._else
@@ -243,8 +243,8 @@ class BlackboardCheckRunner(DecoratorRunner):
             if self._kind == "Int":
                 return as_int(a, self.node, "value_A") == as_int(b, self.node, "value_B")
             if self._kind == "Double":
-                return float(a) == float(b)  # type: ignore[arg-type]
-        except (TypeError, ValueError):
+                return float(str(a)) == float(str(b))
+        except (TickError, ValueError):
             return False
         return str(a) == str(b)
 

@@ -44,7 +44,7 @@ class ScriptRunner(Runner):
         self._condition = node.id == "ScriptCondition"
 
     def tick(self) -> int:
-        result = self._run(self._code, "code")  # type: ignore[arg-type]
+        result = self._run(self._code, "code")
         if self._condition:
             return SUCCESS if as_bool(result, self.node, "code") else FAILURE
         return SUCCESS

@@ -40,7 +40,7 @@ class ParallelRunner(Runner):
                             expected=f"success_count and failure_count <= {count}",
                             found=f"success_count={required}, failure_count={max_failures}")
         m.status[self.uid] = RUNNING
-        done, successes, failures = m.memory[self.uid]  # type: ignore[misc]
+        done, successes, failures = m.memory[self.uid]
         completed = set(done)
         skipped = 0
         for index, child in enumerate(self.children):
@@ -94,7 +94,7 @@ class ParallelAllRunner(Runner):
             raise TickError(f"{self.node.name}: max_failures is larger than its {count} children", self.node.location,
                             expected=f"max_failures <= {count}", found=str(max_failures))
         m.status[self.uid] = RUNNING
-        done, failures = m.memory[self.uid]  # type: ignore[misc]
+        done, failures = m.memory[self.uid]
         completed = set(done)
         skipped = 0
         for index, child in enumerate(self.children):

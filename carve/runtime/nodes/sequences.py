@@ -32,7 +32,7 @@ class SequenceRunner(Runner):
         m = self.m
         status = m.status
         uid = self.uid
-        index, skipped = m.memory[uid]  # type: ignore[misc]
+        index, skipped = m.memory[uid]
         if status[uid] == IDLE:
             skipped = 0
         status[uid] = RUNNING
@@ -42,7 +42,7 @@ class SequenceRunner(Runner):
         while index < count:
             child = children[index]
             before = status[child.uid]
-            result = child.execute()
+            result: int = child.execute()
             if result == RUNNING:
                 m.memory[uid] = (index, skipped)
                 return RUNNING

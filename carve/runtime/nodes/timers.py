@@ -39,7 +39,7 @@ class TimeoutRunner(DecoratorRunner, TimerRunner):
 
     def tick(self) -> int:
         m = self.m
-        started, halted, deadline = m.memory[self.uid]  # type: ignore[misc]
+        started, halted, deadline = m.memory[self.uid]
         if not started:
             started, halted = True, False
             m.status[self.uid] = RUNNING
@@ -57,7 +57,7 @@ class TimeoutRunner(DecoratorRunner, TimerRunner):
 
     def fire(self) -> None:
         m = self.m
-        started, halted, deadline = m.memory[self.uid]  # type: ignore[misc]
+        started, halted, deadline = m.memory[self.uid]
         if not started or deadline is None or m.now_ms < deadline:
             return
         if m.status[self.child.uid] == RUNNING:
@@ -85,7 +85,7 @@ class DelayRunner(DecoratorRunner, TimerRunner):
 
     def tick(self) -> int:
         m = self.m
-        started, complete, deadline = m.memory[self.uid]  # type: ignore[misc]
+        started, complete, deadline = m.memory[self.uid]
         if not started:
             started, complete = True, False
             m.status[self.uid] = RUNNING
@@ -101,7 +101,7 @@ class DelayRunner(DecoratorRunner, TimerRunner):
 
     def fire(self) -> None:
         m = self.m
-        started, complete, deadline = m.memory[self.uid]  # type: ignore[misc]
+        started, complete, deadline = m.memory[self.uid]
         if started and not complete and deadline is not None and m.now_ms >= deadline:
             m.memory[self.uid] = (True, True, None)
             m.wake_up = True
@@ -132,7 +132,7 @@ class SleepRunner(TimerRunner):
 
     def fire(self) -> None:
         deadline = self.m.memory[self.uid]
-        if deadline is not None and self.m.now_ms >= deadline:  # type: ignore[operator]
+        if deadline is not None and self.m.now_ms >= deadline:
             self.m.memory[self.uid] = None
             self.m.wake_up = True
 
