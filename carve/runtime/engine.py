@@ -40,6 +40,10 @@ class TickResult:
     status: Status
     raw_passes: tuple[RawEvents, ...]
     names: Mapping[int, str] = field(compare=False, repr=False, default_factory=dict)
+    #: With an observing engine: every node return (uid, status) and every halt of a
+    #: RUNNING node (uid), in order; empty otherwise.
+    returned: tuple[tuple[int, int], ...] = ()
+    halted: tuple[int, ...] = ()
 
     @property
     def passes(self) -> tuple[tuple[LeafEvent, ...], ...]:
@@ -59,7 +63,8 @@ class Engine:
     loop forever, e.g. on a Repeat of -1 cycles over a synchronous child).
     """
 
-    def __init__(self, tree: Tree, enums: Mapping[str, int] | None = None, max_passes: int = 10_000) -> None:
+    def __init__(self, tree: Tree, enums: Mapping[str, int] | None = None, max_passes: int = 10_000,
+                 observe: bool = False) -> None:
         self.tree = tree
         self.max_passes = max_passes
         self.resolver = ScopeResolver(tree)
@@ -69,6 +74,10 @@ class Engine:
         self.runners = [runners[uid] for uid in sorted(runners)]
         self.timers = [r for r in self.runners if isinstance(r, TimerRunner)]
         self._names = {node.uid: node.name for node in tree.nodes}
+        if observe:
+            self.machine.observing = True
+            for runner in self.runners:
+                runner.observe()
 
     def _build(self, node: Node, runners: dict[int, Runner]) -> Runner:
         children = [self._build(child, runners) for child in node.children]
@@ -123,7 +132,8 @@ class Engine:
                 m.status[root.uid] = 0
         finally:
             m.leaves = None
-        return self._save(state.ticks + 1), TickResult(_STATUSES[status], tuple(passes), self._names)
+        result = TickResult(_STATUSES[status], tuple(passes), self._names, tuple(m.returned), tuple(m.halted))
+        return self._save(state.ticks + 1), result
 
     def halt_tree(self, state: TreeState, leaves: Leaves) -> tuple[TreeState, tuple[LeafEvent, ...]]:
         """BT.CPP's Tree::haltTree: halt the root, then every node, whatever its status."""
@@ -164,6 +174,8 @@ class Engine:
         m.now_ms = state.now_ms
         m.wake_up = state.wake_up
         m.events.clear()
+        m.returned.clear()
+        m.halted.clear()
         m.leaves = leaves
         return m
 

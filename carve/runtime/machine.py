@@ -90,6 +90,11 @@ class Machine:
         self.resolver = resolver
         self.enums = enums
         self.runners: list[Runner] = []
+        #: With ``observing``, every node's returns (uid, status) and halts of RUNNING
+        #: nodes (uid) in the current root tick, for property observables.
+        self.observing = False
+        self.returned: list[tuple[int, int]] = []
+        self.halted: list[int] = []
 
     def signal_wake_up(self) -> None:
         self.wake_up = True

@@ -98,6 +98,19 @@ class Runner:
         self._pre.sort(key=lambda item: order.index(item[0]))
         self.execute: Callable[[], int] = self._execute_scripted if node.scripts else self._execute_plain
 
+    def observe(self) -> None:
+        """Record every status this node returns in ``machine.returned`` (slower)."""
+        inner = self.execute
+        returned = self.m.returned
+        uid = self.uid
+
+        def execute() -> int:
+            status = inner()
+            returned.append((uid, status))
+            return status
+
+        self.execute = execute
+
     def initial_memory(self) -> Hashable:
         return None
 
@@ -159,6 +172,8 @@ class Runner:
 
     def halt_node(self) -> None:
         """TreeNode::haltNode: halt, then run ``_onHalted``."""
+        if self.m.observing and self.m.status[self.uid] == RUNNING:
+            self.m.halted.append(self.uid)
         self.halt()
         if self._on_halted is not None:
             self._run(self._on_halted, "_onHalted")
