@@ -1,0 +1,523 @@
+"""Load BehaviorTree.CPP XML (v4, and v3-era files) into the expanded tree IR.
+
+Every problem is a :class:`~carve.errors.CarveError` naming the file and line, what was
+expected, what was found and the valid choices. The loader never runs anything.
+
+A file is read by the rules of its format (``BTCPP_format``; a file without it was
+written for BT.CPP 3, whose writers never set it): which built-in nodes exist, how a
+v3 ``Parallel`` spells its thresholds, and how a v3 ``SubTree``/``SubTreePlus`` maps
+its blackboard (BT.CPP 3.8's ``xml_parsing.cpp`` and ``blackboard.cpp``).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from lxml import etree
+
+from carve.errors import CarveError, SourceLocation
+from carve.model import registry
+from carve.model.expr import Program, ScriptError, parse_script
+from carve.model.ir import (
+    POST_CONDITIONS,
+    PRE_CONDITIONS,
+    Category,
+    Node,
+    NodeModel,
+    NodeScript,
+    PortKind,
+    PortModel,
+    PortValue,
+    SubTreeScope,
+    Tree,
+)
+
+_EXPLICIT_TAGS = {
+    "Action": Category.ACTION,
+    "Condition": Category.CONDITION,
+    "Control": Category.CONTROL,
+    "Decorator": Category.DECORATOR,
+    "SubTree": Category.SUBTREE,
+    "SubTreePlus": Category.SUBTREE,
+}
+_SCRIPT_ATTRIBUTES = frozenset(PRE_CONDITIONS + POST_CONDITIONS)
+#: Attributes every node may carry besides its ports.
+_RESERVED = frozenset({"ID", "name"}) | _SCRIPT_ATTRIBUTES
+#: Ports whose value is a script, parsed at load time so lint reports their errors.
+_SCRIPT_PORTS = {"Script": "code", "ScriptCondition": "code", "Precondition": "if"}
+
+
+@dataclass
+class _Source:
+    """One parsed XML file."""
+
+    path: str
+    lines: list[str]
+    version: int
+    #: True when the file does not say its format (then it is read as BT.CPP 3).
+    guessed: bool = False
+
+
+@dataclass
+class _TreeDef:
+    tree_id: str
+    element: etree._Element
+    source: _Source
+
+
+@dataclass
+class _Document:
+    trees: dict[str, _TreeDef] = field(default_factory=dict)
+    models: dict[str, NodeModel] = field(default_factory=dict)
+    files: list[str] = field(default_factory=list)
+    main_tree: str | None = None
+    version: int = 4
+
+
+def load_tree(path: str | os.PathLike[str], main_tree: str | None = None) -> Tree:
+    """Load and expand the tree to execute from ``path`` (and the files it includes)."""
+    doc = _Document()
+    root_source = _read_file(Path(path), doc, include_stack=())
+    main_id = main_tree or doc.main_tree
+    if main_id is None:
+        if len(doc.trees) == 1:
+            main_id = next(iter(doc.trees))
+        elif not doc.trees:
+            raise CarveError("the file defines no <BehaviorTree>", SourceLocation(root_source.path, 1),
+                             expected='at least one <BehaviorTree ID="...">')
+        else:
+            raise CarveError(
+                "several trees are defined but none is named to execute",
+                SourceLocation(root_source.path, 1),
+                expected='main_tree_to_execute="..." on <root>',
+                found=f"{len(doc.trees)} trees",
+                choices=doc.trees,
+            )
+    if main_id not in doc.trees:
+        raise CarveError("main_tree_to_execute names an unknown tree", SourceLocation(root_source.path, 1),
+                         expected="the ID of a <BehaviorTree>", found=main_id, choices=doc.trees)
+    return _Expander(doc).expand(main_id)
+
+
+def load_tree_string(text: str, filename: str = "<string>", main_tree: str | None = None) -> Tree:
+    """Load a tree from XML text (includes resolve relative to the working directory)."""
+    doc = _Document()
+    source = _parse_source(text.encode(), filename)
+    _read_document(source, _parse_root(text.encode(), source), doc, include_stack=(filename,))
+    main_id = main_tree or doc.main_tree or (next(iter(doc.trees)) if len(doc.trees) == 1 else None)
+    if main_id is None or main_id not in doc.trees:
+        raise CarveError("cannot tell which tree to execute", SourceLocation(filename, 1),
+                         expected='main_tree_to_execute="..." naming a tree', found=str(main_id), choices=doc.trees)
+    return _Expander(doc).expand(main_id)
+
+
+def _read_file(path: Path, doc: _Document, include_stack: tuple[str, ...]) -> _Source:
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise CarveError(f"cannot read the tree file: {exc.strerror or exc}", SourceLocation(str(path))) from None
+    source = _parse_source(data, str(path))
+    _read_document(source, _parse_root(data, source), doc, include_stack + (str(path.resolve()),))
+    return source
+
+
+def _parse_source(data: bytes, filename: str) -> _Source:
+    text = data.decode("utf-8", errors="replace")
+    return _Source(filename, text.splitlines(), 4)
+
+
+def _parse_root(data: bytes, source: _Source) -> etree._Element:
+    parser = etree.XMLParser(remove_comments=True, resolve_entities=False, no_network=True)
+    try:
+        root = etree.fromstring(data, parser)
+    except etree.XMLSyntaxError as exc:
+        line, column = exc.position if exc.position else (0, 0)
+        raise CarveError(
+            f"malformed XML: {exc.msg}",
+            SourceLocation(source.path, line, column + 1 if column else 0),
+            source_line=_line(source, line),
+        ) from None
+    if root.tag != "root":
+        raise CarveError("the document element is not <root>", _loc(source, root),
+                         expected='<root BTCPP_format="4">', found=f"<{root.tag}>",
+                         source_line=_line(source, _lineno(root)))
+    return root
+
+
+def _read_document(source: _Source, root: etree._Element, doc: _Document, include_stack: tuple[str, ...]) -> None:
+    fmt = root.get("BTCPP_format")
+    if fmt is not None and fmt.strip() not in ("3", "4"):
+        raise CarveError("unsupported BTCPP_format", _loc(source, root), expected="3 or 4", found=fmt,
+                         source_line=_line(source, _lineno(root)))
+    source.version = int(fmt.strip()) if fmt is not None else _guess_version(root)
+    source.guessed = fmt is None
+    doc.files.append(source.path)
+    if not doc.trees and doc.main_tree is None:
+        doc.version = source.version
+    main = root.get("main_tree_to_execute") or root.get("main_tree")
+    if main and doc.main_tree is None:
+        doc.main_tree = main.strip()
+    for child in root:
+        if not isinstance(child.tag, str):
+            continue
+        if child.tag == "BehaviorTree":
+            _add_tree(source, child, doc)
+        elif child.tag == "include":
+            _include(source, child, doc, include_stack)
+        elif child.tag == "TreeNodesModel":
+            _read_models(source, child, doc)
+        else:
+            raise CarveError(
+                f"unexpected element <{child.tag}> under <root>", _loc(source, child),
+                expected="<BehaviorTree>, <include> or <TreeNodesModel>", found=f"<{child.tag}>",
+                choices=("BehaviorTree", "include", "TreeNodesModel"),
+                source_line=_line(source, _lineno(child)),
+            )
+
+
+def _guess_version(root: etree._Element) -> int:
+    """Files without BTCPP_format were written for BT.CPP 3 (v4 always writes the attribute)."""
+    return 3
+
+
+def _add_tree(source: _Source, element: etree._Element, doc: _Document) -> None:
+    tree_id = element.get("ID")
+    if not tree_id:
+        parent = element.getparent()
+        if doc.trees or (parent is not None and len(parent.findall("BehaviorTree")) > 1):
+            raise CarveError("a <BehaviorTree> has no ID", _loc(source, element), expected='ID="..."',
+                             source_line=_line(source, _lineno(element)))
+        tree_id = "MainTree"
+    if tree_id in doc.trees:
+        other = doc.trees[tree_id]
+        raise CarveError(f"tree '{tree_id}' is defined twice (first at {other.source.path}:{_lineno(other.element)})",
+                         _loc(source, element), source_line=_line(source, _lineno(element)))
+    doc.trees[tree_id] = _TreeDef(tree_id, element, source)
+
+
+def _include(source: _Source, element: etree._Element, doc: _Document, include_stack: tuple[str, ...]) -> None:
+    rel = element.get("path")
+    if not rel:
+        raise CarveError("<include> without a path", _loc(source, element), expected='path="file.xml"',
+                         source_line=_line(source, _lineno(element)))
+    if element.get("ros_pkg"):
+        raise CarveError("<include ros_pkg=...> needs a ROS package path, which carve cannot resolve",
+                         _loc(source, element), expected="a path relative to the including file",
+                         found=f'ros_pkg="{element.get("ros_pkg")}"', source_line=_line(source, _lineno(element)))
+    target = (Path(source.path).parent / rel).resolve()
+    if str(target) in include_stack:
+        chain = " -> ".join(include_stack + (str(target),))
+        raise CarveError("recursive include", _loc(source, element), found=chain,
+                         source_line=_line(source, _lineno(element)))
+    if not target.is_file():
+        raise CarveError("included file not found", _loc(source, element), expected="an existing file",
+                         found=str(target), source_line=_line(source, _lineno(element)))
+    if str(target) in (str(Path(f).resolve()) for f in doc.files):
+        return
+    _read_file(target, doc, include_stack)
+
+
+def _read_models(source: _Source, element: etree._Element, doc: _Document) -> None:
+    for child in element:
+        if not isinstance(child.tag, str):
+            continue
+        category = _EXPLICIT_TAGS.get(child.tag)
+        node_id = child.get("ID")
+        if category is None or not node_id:
+            raise CarveError(f"unexpected <{child.tag}> in <TreeNodesModel>", _loc(source, child),
+                             expected='<Action|Condition|Control|Decorator|SubTree ID="...">',
+                             found=f"<{child.tag}>", source_line=_line(source, _lineno(child)))
+        ports = []
+        for port in child:
+            if not isinstance(port.tag, str):
+                continue
+            direction = {"input_port": "input", "output_port": "output", "inout_port": "inout"}.get(port.tag)
+            if direction is None or not port.get("name"):
+                if port.tag == "MetadataFields":
+                    continue
+                raise CarveError(f"unexpected <{port.tag}> in the model of {node_id}", _loc(source, port),
+                                 expected='<input_port|output_port|inout_port name="...">', found=f"<{port.tag}>",
+                                 source_line=_line(source, _lineno(port)))
+            ports.append(PortModel(port.get("name", ""), direction, port.get("type"), port.get("default"),
+                                   (port.text or "").strip()))
+        doc.models[node_id] = NodeModel(node_id, category, tuple(ports), child.get("description", ""),
+                                        _loc(source, child))
+
+
+def _loc(source: _Source, element: etree._Element) -> SourceLocation:
+    return SourceLocation(source.path, _lineno(element))
+
+
+def _lineno(element: etree._Element) -> int:
+    """The element's line (lxml's stubs leave ``sourceline`` untyped), 0 when unknown."""
+    line: object = element.sourceline
+    return line if isinstance(line, int) else 0
+
+
+def _line(source: _Source, line: int | None) -> str | None:
+    if line and 0 < line <= len(source.lines):
+        return source.lines[line - 1]
+    return None
+
+
+def _why_unknown(written_id: str, source: _Source) -> str:
+    """The reason an unregistered composite name is unknown, when carve can tell one."""
+    if written_id in registry.RETIRED:
+        return f": {registry.RETIRED[written_id]}"
+    formats = registry.formats_of(written_id)
+    if not formats:
+        return ""
+    said = "its <root> has no BTCPP_format" if source.guessed else f'it says BTCPP_format="{source.version}"'
+    return (f": {written_id} is a BT.CPP {formats[0]} node, and this file is read as BT.CPP {source.version} "
+            f"because {said}")
+
+
+def _v3_parallel(ports: tuple[PortValue, ...], element: etree._Element, source: _Source) -> tuple[PortValue, ...]:
+    """A v3 Parallel's thresholds as the ports of carve's Parallel (success/failure_count).
+
+    BT.CPP 3.8 (``parallel_node.cpp``) succeeds when ``success_threshold`` children
+    succeeded and fails when ``failure_threshold`` (default 1) failed or success became
+    impossible, negatives counting from the number of children: the rules of BT.CPP 4's
+    Parallel under other port names. BT.CPP 3.0-3.5 had only ``threshold``: succeed at
+    that many successes, fail only when success became impossible, which is
+    ``failure_count="-1"``. Both releases throw when the success threshold is missing.
+    """
+    names = {p.name for p in ports}
+    if "threshold" in names and names & {"success_threshold", "failure_threshold"}:
+        raise CarveError("a v3 Parallel has both 'threshold' and the newer success/failure thresholds",
+                         _loc(source, element), expected="threshold (BT.CPP 3.0-3.5) or "
+                         "success_threshold/failure_threshold (BT.CPP 3.8), not both",
+                         source_line=_line(source, _lineno(element)))
+    if not names & {"threshold", "success_threshold"}:
+        raise CarveError("Parallel needs a success threshold", _loc(source, element),
+                         expected='success_threshold="N" (BT.CPP 3.8) or threshold="N" (earlier 3.x)',
+                         source_line=_line(source, _lineno(element)))
+    renamed = {"threshold": "success_count", "success_threshold": "success_count",
+               "failure_threshold": "failure_count"}
+    mapped = [PortValue.parse(renamed[p.name], p.text) if p.name in renamed else p for p in ports]
+    if "threshold" in names:
+        mapped.append(PortValue.parse("failure_count", "-1"))
+    return tuple(mapped)
+
+
+class _Expander:
+    """Expands the main tree, SubTrees inlined, numbering nodes depth-first."""
+
+    def __init__(self, doc: _Document) -> None:
+        self.doc = doc
+        self.nodes: list[Node] = []
+        self.next_uid = 1
+
+    def expand(self, main_id: str) -> Tree:
+        tree = self.doc.trees[main_id]
+        body = self._body(tree)
+        root = self._node(body, tree.source, scope=0, path=main_id, stack=(main_id,))
+        nodes = sorted(root.walk(), key=lambda n: n.uid)
+        return Tree(root, main_id, tuple(nodes), tuple(self.doc.models.values()), tuple(self.doc.files),
+                    self.doc.version)
+
+    def _body(self, tree: _TreeDef) -> etree._Element:
+        children = [c for c in tree.element if isinstance(c.tag, str)]
+        if len(children) != 1:
+            raise CarveError(f"tree '{tree.tree_id}' must have exactly one root node", _loc(tree.source, tree.element),
+                             expected="exactly 1 child element", found=f"{len(children)}",
+                             source_line=_line(tree.source, _lineno(tree.element)))
+        return children[0]
+
+    def _node(self, element: etree._Element, source: _Source, scope: int, path: str,
+              stack: tuple[str, ...]) -> Node:
+        loc = _loc(source, element)
+        written_id, explicit = self._written_id(element, source)
+        node_id = registry.canonical_id(written_id)
+        spec = registry.lookup(written_id, source.version)
+        model = self.doc.models.get(node_id)
+        children_xml = [c for c in element if isinstance(c.tag, str)]
+        if spec is None:
+            if children_xml:
+                raise CarveError(
+                    f"unknown node type '{written_id}' with children{_why_unknown(written_id, source)}", loc,
+                    expected="a registered control node or decorator (register custom ones in carve.model.registry)",
+                    found=written_id, choices=registry.composite_ids(source.version),
+                    source_line=_line(source, _lineno(element)),
+                )
+            category = model.category if model else explicit or Category.ACTION
+            if category in (Category.CONTROL, Category.DECORATOR):
+                raise CarveError(f"{category.value} node '{written_id}' has no children", loc,
+                                 expected="at least 1 child", found="0", source_line=_line(source, _lineno(element)))
+        else:
+            category = spec.category
+        uid = self.next_uid
+        self.next_uid += 1
+        name = element.get("name") or written_id
+        ports, scripts = self._attributes(element, source, written_id, node_id, spec, model, category)
+        if spec is not None and spec.id == "Parallel" and source.version == 3:
+            ports = _v3_parallel(ports, element, source)
+        if category is Category.SUBTREE:
+            return self._subtree(element, source, uid, name, ports, scripts, scope, path, stack, written_id)
+        if spec is not None and not spec.accepts_children(len(children_xml)):
+            raise CarveError(f"{node_id} takes {spec.arity_text()}", loc, expected=spec.arity_text(),
+                             found=f"{len(children_xml)} children", source_line=_line(source, _lineno(element)))
+        children = []
+        names = [c.get("name") or self._written_id(c, source)[0] for c in children_xml]
+        for index, child_xml in enumerate(children_xml):
+            label = names[index] if names.count(names[index]) == 1 else f"{names[index]}[{index}]"
+            children.append(self._node(child_xml, source, scope, f"{path}/{label}", stack))
+        return Node(uid, node_id, name, category, ports, tuple(children), loc, path, scripts, None, scope, written_id)
+
+    def _written_id(self, element: etree._Element, source: _Source) -> tuple[str, Category | None]:
+        tag = str(element.tag)
+        explicit = _EXPLICIT_TAGS.get(tag)
+        if explicit is None:
+            return tag, None
+        node_id = element.get("ID")
+        if not node_id:
+            raise CarveError(f"<{tag}> without an ID", _loc(source, element), expected=f'<{tag} ID="...">',
+                             source_line=_line(source, _lineno(element)))
+        if explicit is Category.SUBTREE:
+            return tag, explicit  # the SubTree's ID names the tree, not a node type
+        return node_id, explicit
+
+    def _attributes(self, element: etree._Element, source: _Source, written_id: str, node_id: str,
+                    spec: registry.NodeSpec | None, model: NodeModel | None,
+                    category: Category) -> tuple[tuple[PortValue, ...], tuple[NodeScript, ...]]:
+        ports: list[PortValue] = []
+        scripts: list[NodeScript] = []
+        declared: tuple[PortModel, ...] | None = None
+        if spec is not None and not spec.open_ports:
+            declared = spec.ports
+        elif model is not None and category is not Category.SUBTREE:
+            declared = model.ports
+        for attr, raw in element.attrib.items():
+            attr = str(attr)
+            text = str(raw)
+            if attr in ("ID", "name"):
+                continue
+            if attr in _SCRIPT_ATTRIBUTES:
+                scripts.append(NodeScript(attr, self._script(text, source, element, attr)))
+                continue
+            if category is Category.SUBTREE:
+                ports.append(PortValue.parse(attr, text))
+                continue
+            if attr.startswith("_"):
+                raise CarveError(f"unknown special attribute '{attr}' on {written_id}", _loc(source, element),
+                                 expected="a port or a scripted pre/post-condition", found=attr,
+                                 choices=sorted(_SCRIPT_ATTRIBUTES), source_line=_line(source, _lineno(element)))
+            if declared is not None and not any(p.name == attr for p in declared):
+                raise CarveError(f"'{attr}' is not a port of {node_id}", _loc(source, element),
+                                 expected=f"one of the ports of {node_id}", found=attr,
+                                 choices=[p.name for p in declared] or ["(no ports)"],
+                                 source_line=_line(source, _lineno(element)))
+            ports.append(PortValue.parse(attr, text))
+        if spec is not None:
+            given = {p.name for p in ports}
+            for required in spec.required:
+                if required not in given:
+                    raise CarveError(f"{node_id} needs the port '{required}'", _loc(source, element),
+                                     expected=f'{required}="..."', source_line=_line(source, _lineno(element)))
+        script_port = _SCRIPT_PORTS.get(node_id) if spec is not None else None
+        if script_port is not None:
+            value = next(p for p in ports if p.name == script_port)
+            self._script(value.text, source, element, script_port)
+        return tuple(ports), tuple(scripts)
+
+    def _script(self, text: str, source: _Source, element: etree._Element, attr: str) -> Program:
+        location = SourceLocation(source.path, _lineno(element), 1)
+        try:
+            return parse_script(text, location)
+        except ScriptError as exc:
+            raise CarveError(f"in {attr}=\"{text}\" of <{element.tag}>: {exc.message}", exc.location,
+                             expected=exc.expected, found=exc.found, source_line=exc.source_line) from None
+
+    def _subtree(self, element: etree._Element, source: _Source, uid: int, name: str, ports: tuple[PortValue, ...],
+                 scripts: tuple[NodeScript, ...], scope: int, path: str, stack: tuple[str, ...],
+                 written_id: str) -> Node:
+        loc = _loc(source, element)
+        tree_id = element.get("ID", "")
+        if tree_id not in self.doc.trees:
+            raise CarveError(f"SubTree refers to an unknown tree '{tree_id}'", loc, expected="the ID of a <BehaviorTree>",
+                             found=tree_id, choices=self.doc.trees, source_line=_line(source, _lineno(element)))
+        if tree_id in stack:
+            raise CarveError("recursive SubTree", loc, found=" -> ".join(stack + (tree_id,)),
+                             expected="a tree that does not contain itself", source_line=_line(source, _lineno(element)))
+        if [c for c in element if isinstance(c.tag, str)]:
+            raise CarveError("a SubTree node has no children of its own", loc, expected="<SubTree ID=\"...\"/>",
+                             source_line=_line(source, _lineno(element)))
+        flags = _subtree_flags(source.version, written_id == "SubTreePlus")
+        scope_info = _scope(tree_id, ports, flags, source, element, written_id == "SubTreePlus")
+        definition = self.doc.trees[tree_id]
+        inner_scope = scope if scope_info.shared else uid
+        child = self._node(self._body(definition), definition.source, inner_scope, f"{path}/{tree_id}",
+                           stack + (tree_id,))
+        kept = tuple(p for p in ports if p.name not in flags)
+        # BT.CPP 3 names a SubTree node after its tree, whatever its name attribute says.
+        node_name = name if element.get("name") and source.version != 3 else tree_id
+        return Node(uid, "SubTree", node_name, Category.SUBTREE, kept, (child,), loc,
+                    path, scripts, scope_info, scope, written_id)
+
+
+def _subtree_flags(version: int, plus: bool) -> frozenset[str]:
+    """The attributes of a SubTree element that are switches rather than remappings.
+
+    BT.CPP 3.8 reads ``__shared_blackboard`` only on a SubTree and ``__autoremap`` only
+    on a SubTreePlus; on the other kind each is an ordinary remapping or literal. A v4
+    file has ``_autoremap``; carve also takes the v3 spellings there, as old names.
+    """
+    if version == 3:
+        return frozenset({"__autoremap"}) if plus else frozenset({"__shared_blackboard"})
+    return frozenset({"_autoremap", "__autoremap", "__shared_blackboard"})
+
+
+def _scope(tree_id: str, ports: tuple[PortValue, ...], flag_names: frozenset[str], source: _Source,
+           element: etree._Element, plus: bool) -> SubTreeScope:
+    flags = {p.name: _flag(p, source, element) for p in ports if p.name in flag_names}
+    remap: list[tuple[str, str]] = []
+    literals: list[tuple[str, str]] = []
+    root_remap: list[tuple[str, str]] = []
+    for port in ports:
+        if port.name in flag_names:
+            continue
+        if source.version == 3 and not plus:
+            # v3 <SubTree internal="external">: the text itself names the parent's entry
+            # (Blackboard::addSubtreeRemapping stores it as written, braces and all).
+            remap.append((port.name, port.text))
+        elif source.version == 3:
+            # v3 SubTreePlus: "{key}" remaps (TreeNode::stripBlackboardPointer, so "{=}"
+            # names the entry "="); any other text is a literal; "@" means nothing.
+            key = _v3_pointer(port.text)
+            if key is None:
+                literals.append((port.name, port.text))
+            else:
+                remap.append((port.name, key))
+        elif port.kind is PortKind.ROOT_ENTRY:
+            root_remap.append((port.name, port.key or port.name))
+        elif port.kind in (PortKind.ENTRY, PortKind.SAME_NAME):
+            remap.append((port.name, port.key or port.name))
+        else:
+            literals.append((port.name, port.text))
+    return SubTreeScope(tree_id, tuple(remap), tuple(literals), tuple(root_remap),
+                        autoremap=flags.get("_autoremap", False) or flags.get("__autoremap", False),
+                        shared=flags.get("__shared_blackboard", False))
+
+
+def _v3_pointer(text: str) -> str | None:
+    """BT.CPP 3's TreeNode::isBlackboardPointer/stripBlackboardPointer: "{key}" -> "key"."""
+    stripped = text.strip()
+    if len(stripped) >= 3 and stripped[0] == "{" and stripped[-1] == "}":
+        return stripped[1:-1].strip()
+    return None
+
+
+_TRUE = ("1", "true", "TRUE", "True")
+_FALSE = ("0", "false", "FALSE", "False")
+
+
+def _flag(port: PortValue, source: _Source, element: etree._Element) -> bool:
+    """BT.CPP's convertFromString<bool>: these spellings only, anything else is an error."""
+    text = port.text.strip()
+    if text in _TRUE or text in _FALSE:
+        return text in _TRUE
+    raise CarveError(f"'{port.name}' of a SubTree is not a boolean", _loc(source, element),
+                     expected="true or false (also 1/0, TRUE/FALSE, True/False)", found=port.text,
+                     source_line=_line(source, _lineno(element)))

@@ -1,0 +1,55 @@
+"""The command line: tick, lint and show, and errors that never become tracebacks."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from carve.cli import main
+
+ROOT = Path(__file__).parent.parent
+CASE = ROOT / "tests/conformance/core/case001_0000"
+
+
+def test_tick_prints_exactly_the_reference_trace(capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(["tick", f"{CASE}.xml", "--script", f"{CASE}.script", "--ticks", "4", "--exactly"])
+    expected = [line for line in Path(f"{CASE}.exactly.trace").read_text().splitlines() if not line.startswith("#")]
+    assert code == 0 and capsys.readouterr().out.splitlines() == expected
+
+
+def test_tick_on_the_mission_with_scripted_skills(capsys: pytest.CaptureFixture[str]) -> None:
+    tree, script = ROOT / "trees/fetch_bottle.xml", ROOT / "trees/fetch_bottle.script"
+    assert main(["tick", str(tree), "--script", str(script), "--ticks", "6"]) == 0
+    assert capsys.readouterr().out.splitlines() == [
+        "1 RUNNING bottle_found:F find_bottle:R",
+        "2 RUNNING find_bottle:S mark_found:S go_kitchen:R",
+        "3 RUNNING go_kitchen:R",
+        "4 RUNNING go_kitchen:S grasp_right:R",
+        "5 RUNNING grasp_right:F grasp_left:R",
+        "6 SUCCESS grasp_left:S",
+    ]
+
+
+def test_lint_reports_a_bad_tree_with_exit_code_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    bad = tmp_path / "bad.xml"
+    bad.write_text('<root BTCPP_format="4"><BehaviorTree ID="M"><Inverter/></BehaviorTree></root>')
+    assert main(["lint", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert f"{bad}:1: error:" in err and "Traceback" not in err
+
+
+def test_lint_accepts_the_mission_and_names_its_external_leaves(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["lint", str(ROOT / "trees/fetch_bottle.xml")]) == 0
+    assert "ok: 12 nodes" in capsys.readouterr().out
+
+
+def test_show_prints_an_outline_with_uids_and_lines(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["show", str(ROOT / "trees/fetch_bottle.xml")]) == 0
+    out = capsys.readouterr().out
+    assert '10 Grasp "grasp_right"' in out and "line 18" in out
+
+
+def test_a_missing_file_is_a_clear_error_not_a_traceback(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["show", "no/such/tree.xml"]) == 2
+    assert "cannot read the tree file" in capsys.readouterr().err
