@@ -62,3 +62,6 @@ def register_runner(node_id: str, factory: RunnerFactory) -> None:
 
 def runner_factory(node_id: str) -> RunnerFactory | None:
     return _RUNNERS.get(node_id)
+
+# Nav2's node library registers its runners on import.
+from carve.runtime.nodes import nav2  # noqa: E402,F401
