@@ -81,3 +81,17 @@ def test_precondition_evaluates_its_script_only_while_the_child_is_not_running()
 def test_precondition_returns_its_else_status_when_the_script_is_false() -> None:
     body = '<Precondition if="false" else="SKIPPED"><A name="a"/></Precondition>'
     assert trace(f"<Sequence>{body}<A name='b'/></Sequence>", "default: S", 1) == ["1 SUCCESS b:S"]
+
+
+def test_repeat_forever_over_a_synchronous_child_is_reported_instead_of_hanging() -> None:
+    import pytest
+
+    from carve.runtime.machine import TickError
+
+    with pytest.raises(TickError, match="tickOnce did not return after 10000 passes"):
+        trace('<Repeat num_cycles="-1"><A name="a"/></Repeat>', "default: S", 1)
+
+
+def test_repeat_forever_advances_one_cycle_per_tick_under_tick_exactly_once() -> None:
+    body = '<Repeat num_cycles="-1"><A name="a"/></Repeat>'
+    assert trace(body, "default: S", 2, "exactly") == ["1 RUNNING a:S", "2 RUNNING a:S"]

@@ -101,3 +101,30 @@ def test_set_blackboard_copies_a_literal_or_an_entry() -> None:
     body = '<Sequence><SetBlackboard value="kitchen" output_key="goal"/><SetBlackboard value="{goal}" output_key="{copy}"/></Sequence>'
     board = _board(body)
     assert board["goal"] == "kitchen" and board["copy"] == "kitchen"
+
+
+def test_a_leaf_that_answers_idle_stops_the_tick_with_its_xml_line() -> None:
+    import pytest
+
+    from carve.runtime.machine import TickError
+    from carve.runtime.status import Status
+
+    class IdleLeaves:
+        def tick(self, context: object) -> Status:
+            return Status.IDLE
+
+        def halt(self, context: object) -> None:
+            return None
+
+    engine = Engine(tree("<Sequence>\n<GoTo/></Sequence>"))
+    with pytest.raises(TickError, match=r"<string>:2: error: leaf GoTo returned IDLE"):
+        engine.step(engine.initial_state(), IdleLeaves())
+
+
+def test_assigning_text_to_an_integer_entry_is_an_error_at_the_node() -> None:
+    import pytest
+
+    from carve.runtime.machine import TickError
+
+    with pytest.raises(TickError, match="Script"):
+        trace('<Script code="n := 1; n = \'abc\'"/>', "default: S", 1)

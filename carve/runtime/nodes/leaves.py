@@ -121,7 +121,8 @@ class ExternalLeafRunner(Runner):
         answer = leaves.tick(self)
         result = _LEAF_RESULTS.get(answer)
         if result is None:
-            raise TickError(f"leaf {self.node.name} returned {answer!r}", self.node.location,
+            shown = answer.name if isinstance(answer, Status) else repr(answer)
+            raise TickError(f"leaf {self.node.name} returned {shown}", self.node.location,
                             expected="RUNNING, SUCCESS or FAILURE")
         self.m.events.append((self.uid, result))
         return result
