@@ -1,0 +1,135 @@
+"""The executor: ticks the runtime core at a fixed period until the tree is done.
+
+One loop drives one tree: wait for the tick to be due (simulated or wall clock), let the
+world advance (a physics step, in lock-step with simulated time), tick the root through
+the pure step function, and tell every observer (trace writer, monitors) what happened.
+A stop request (Ctrl-C, a monitor asking to halt) ends the loop after the current tick
+and halts the whole tree, so every RUNNING skill is told to stop; how long a halt may
+wait for a skill's acknowledgement is the leaves' business (their ``timeout_s``).
+"""
+
+from __future__ import annotations
+
+import signal
+import threading
+import time
+from dataclasses import dataclass, field
+from types import FrameType
+from typing import Callable, Protocol, Sequence
+
+from carve.model.ir import Tree
+from carve.runtime.clock import Clock, SimulatedClock
+from carve.runtime.engine import Engine, TickResult
+from carve.runtime.machine import LeafEvent, Leaves, TickMode
+from carve.runtime.state import TreeState, Value
+from carve.runtime.status import Status
+
+
+@dataclass(frozen=True, slots=True)
+class TickRecord:
+    """One executed root tick, as observers see it."""
+
+    tick: int  # from 1
+    time_ms: int  # the clock when the tick started, in [ms]
+    wall_s: float  # wall time the tick took, in [s]
+    result: TickResult
+    state: TreeState  # the tree's state after the tick
+    missed: bool = False  # the wall clock was a period or more late for this tick
+
+
+class TickObserver(Protocol):
+    """Told about each tick. Hooks run on the executor's thread, in order, after the
+    tick; they must not tick or halt the tree (ask for it with ``executor.request_stop``)."""
+
+    def on_tick(self, record: TickRecord) -> None: ...
+
+    def on_halt(self, tick: int, events: tuple[LeafEvent, ...]) -> None: ...
+
+
+@dataclass(frozen=True, slots=True)
+class RunSummary:
+    outcome: str  # SUCCESS, FAILURE, SKIPPED, or STOPPED / MAX_TICKS when it did not finish
+    ticks: int
+    simulated_s: float  # clock time at the end, in [s]
+    wall_s: float
+    missed_ticks: int
+    reason: str = ""
+
+
+@dataclass
+class Executor:
+    """Runs ``tree`` with ``leaves`` every ``period_ms`` [ms] (default 100 ms = 10 Hz).
+
+    ``advance_world(dt_s)`` is called before every tick but the first with the time
+    since the previous tick, in [s]: the hook a simulator uses to stay in lock-step.
+    ``initial_entries`` are root-blackboard entries set before the first tick.
+    """
+
+    tree: Tree
+    leaves: Leaves
+    period_ms: int = 100
+    mode: TickMode = TickMode.ONCE
+    clock: Clock = field(default_factory=SimulatedClock)
+    observers: Sequence[TickObserver] = ()
+    max_ticks: int | None = None
+    advance_world: Callable[[float], None] | None = None
+    initial_entries: dict[str, Value] = field(default_factory=dict)
+    _stop: threading.Event = field(default_factory=threading.Event, init=False)
+    _stop_reason: str = field(default="", init=False)
+
+    def request_stop(self, reason: str = "stop requested") -> None:
+        """Thread-safe: end the run after the current tick and halt the tree."""
+        self._stop_reason = self._stop_reason or reason
+        self._stop.set()
+
+    def run(self) -> RunSummary:
+        engine = Engine(self.tree)
+        state = engine.initial_state({engine.storage_key(k): v for k, v in self.initial_entries.items()})
+        start_s = time.perf_counter()
+        missed = 0
+        tick = 0
+        outcome = "MAX_TICKS"
+        with _interrupts_request_stop(self):
+            while self.max_ticks is None or tick < self.max_ticks:
+                if self._stop.is_set():
+                    outcome = "STOPPED"
+                    break
+                on_time = self.clock.wait_for_tick(tick, self.period_ms)
+                missed += not on_time
+                if tick and self.advance_world is not None:
+                    self.advance_world(self.period_ms / 1000)
+                now_ms = self.clock.now_ms()
+                tick_start = time.perf_counter()
+                state, result = engine.step(state.with_time(now_ms), self.leaves, self.mode)
+                tick += 1
+                record = TickRecord(tick, now_ms, time.perf_counter() - tick_start, result, state, not on_time)
+                for observer in self.observers:
+                    observer.on_tick(record)
+                if result.status is not Status.RUNNING:
+                    outcome = result.status.name
+                    break
+            if outcome in ("STOPPED", "MAX_TICKS"):
+                state, events = engine.halt_tree(state, self.leaves)
+                for observer in self.observers:
+                    observer.on_halt(tick, events)
+        return RunSummary(outcome, tick, self.clock.now_ms() / 1000, time.perf_counter() - start_s, missed,
+                          self._stop_reason)
+
+
+class _interrupts_request_stop:
+    """While running on the main thread, Ctrl-C (SIGINT) asks for a clean stop."""
+
+    def __init__(self, executor: Executor) -> None:
+        self._executor = executor
+        self._previous: object = None
+
+    def __enter__(self) -> None:
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._handle)
+
+    def _handle(self, signum: int, frame: FrameType | None) -> None:
+        self._executor.request_stop("interrupted (Ctrl-C)")
+
+    def __exit__(self, *exc: object) -> None:
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)  # type: ignore[arg-type]
