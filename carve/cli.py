@@ -36,17 +36,11 @@ def _lint(args: argparse.Namespace) -> int:
             print(exc, file=sys.stderr)
             status = 2
             continue
-        external = sorted({n.id for n in tree.leaves if tree.model(n.id) is None and _is_external(n.id)})
+        external = sorted({n.id for n in tree.nodes if n.external and tree.model(n.id) is None})
         print(f"{path}: ok: {len(tree.nodes)} nodes, main tree '{tree.main_tree_id}'")
         if external:
             print(f"{path}: note: leaves without a model, behaviour from contracts or skills: {', '.join(external)}")
     return status
-
-
-def _is_external(node_id: str) -> bool:
-    from carve.runtime.registry import runner_factory
-
-    return runner_factory(node_id) is None
 
 
 def _show(args: argparse.Namespace) -> int:

@@ -108,6 +108,9 @@ class Node:
     subtree: SubTreeScope | None = None
     scope: int = 0  # uid of the SubTree node whose blackboard this node uses (0 = root)
     written_id: str = ""  # the ID as written, before mapping old names
+    #: A leaf whose behaviour comes from outside the tree (a skill, a contract, a
+    #: script): its ID is not a built-in of the file's BTCPP_format.
+    external: bool = False
 
     def port(self, name: str) -> PortValue | None:
         for value in self.ports:

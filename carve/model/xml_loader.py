@@ -43,8 +43,6 @@ _EXPLICIT_TAGS = {
     "SubTreePlus": Category.SUBTREE,
 }
 _SCRIPT_ATTRIBUTES = frozenset(PRE_CONDITIONS + POST_CONDITIONS)
-#: Attributes every node may carry besides its ports.
-_RESERVED = frozenset({"ID", "name"}) | _SCRIPT_ATTRIBUTES
 #: Ports whose value is a script, parsed at load time so lint reports their errors.
 _SCRIPT_PORTS = {"Script": "code", "ScriptCondition": "code", "Precondition": "if"}
 
@@ -73,6 +71,7 @@ class _Document:
     models: dict[str, NodeModel] = field(default_factory=dict)
     files: list[str] = field(default_factory=list)
     main_tree: str | None = None
+    root_line: int = 1  # the line of the first file's <root>, where main_tree_to_execute is
     version: int = 4
 
 
@@ -85,18 +84,18 @@ def load_tree(path: str | os.PathLike[str], main_tree: str | None = None) -> Tre
         if len(doc.trees) == 1:
             main_id = next(iter(doc.trees))
         elif not doc.trees:
-            raise CarveError("the file defines no <BehaviorTree>", SourceLocation(root_source.path, 1),
+            raise CarveError("the file defines no <BehaviorTree>", SourceLocation(root_source.path, doc.root_line),
                              expected='at least one <BehaviorTree ID="...">')
         else:
             raise CarveError(
                 "several trees are defined but none is named to execute",
-                SourceLocation(root_source.path, 1),
+                SourceLocation(root_source.path, doc.root_line),
                 expected='main_tree_to_execute="..." on <root>',
                 found=f"{len(doc.trees)} trees",
                 choices=doc.trees,
             )
     if main_id not in doc.trees:
-        raise CarveError("main_tree_to_execute names an unknown tree", SourceLocation(root_source.path, 1),
+        raise CarveError("main_tree_to_execute names an unknown tree", SourceLocation(root_source.path, doc.root_line),
                          expected="the ID of a <BehaviorTree>", found=main_id, choices=doc.trees)
     return _Expander(doc).expand(main_id)
 
@@ -108,7 +107,7 @@ def load_tree_string(text: str, filename: str = "<string>", main_tree: str | Non
     _read_document(source, _parse_root(text.encode(), source), doc, include_stack=(filename,))
     main_id = main_tree or doc.main_tree or (next(iter(doc.trees)) if len(doc.trees) == 1 else None)
     if main_id is None or main_id not in doc.trees:
-        raise CarveError("cannot tell which tree to execute", SourceLocation(filename, 1),
+        raise CarveError("cannot tell which tree to execute", SourceLocation(filename, doc.root_line),
                          expected='main_tree_to_execute="..." naming a tree', found=str(main_id), choices=doc.trees)
     return _Expander(doc).expand(main_id)
 
@@ -154,6 +153,8 @@ def _read_document(source: _Source, root: etree._Element, doc: _Document, includ
     source.version = int(fmt.strip()) if fmt is not None else _guess_version(root)
     source.guessed = fmt is None
     doc.files.append(source.path)
+    if len(doc.files) == 1:  # the file that was asked for, not an included one
+        doc.root_line = _lineno(root) or 1
     if not doc.trees and doc.main_tree is None:
         doc.version = source.version
     main = root.get("main_tree_to_execute") or root.get("main_tree")
@@ -364,7 +365,8 @@ class _Expander:
         for index, child_xml in enumerate(children_xml):
             label = names[index] if names.count(names[index]) == 1 else f"{names[index]}[{index}]"
             children.append(self._node(child_xml, source, scope, f"{path}/{label}", stack))
-        return Node(uid, node_id, name, category, ports, tuple(children), loc, path, scripts, None, scope, written_id)
+        return Node(uid, node_id, name, category, ports, tuple(children), loc, path, scripts, None, scope, written_id,
+                    external=spec is None)
 
     def _written_id(self, element: etree._Element, source: _Source) -> tuple[str, Category | None]:
         tag = str(element.tag)
@@ -385,10 +387,13 @@ class _Expander:
         ports: list[PortValue] = []
         scripts: list[NodeScript] = []
         declared: tuple[PortModel, ...] | None = None
+        declared_by = f"one of the ports of {node_id}"
         if spec is not None and not spec.open_ports:
             declared = spec.ports
         elif model is not None and category is not Category.SUBTREE:
             declared = model.ports
+            if model.location is not None:
+                declared_by = f"a port that the model of {node_id} declares ({model.location})"
         for attr, raw in element.attrib.items():
             attr = str(attr)
             text = str(raw)
@@ -406,7 +411,7 @@ class _Expander:
                                  choices=sorted(_SCRIPT_ATTRIBUTES), source_line=_line(source, _lineno(element)))
             if declared is not None and not any(p.name == attr for p in declared):
                 raise CarveError(f"'{attr}' is not a port of {node_id}", _loc(source, element),
-                                 expected=f"one of the ports of {node_id}", found=attr,
+                                 expected=declared_by, found=attr,
                                  choices=[p.name for p in declared] or ["(no ports)"],
                                  source_line=_line(source, _lineno(element)))
             ports.append(PortValue.parse(attr, text))

@@ -81,17 +81,17 @@ class Engine:
 
     def _build(self, node: Node, runners: dict[int, Runner]) -> Runner:
         children = [self._build(child, runners) for child in node.children]
-        factory = runner_factory(node.id)
         runner: Runner
-        if factory is not None:
-            runner = factory(node, self.machine, children)
-        elif not node.children:
+        if node.external:
             model = self.tree.model(node.id)
             defaults = {p.name: p.default for p in model.ports if p.default is not None} if model else {}
             runner = ExternalLeafRunner(node, self.machine, children, defaults)
         else:
-            raise CarveError(f"node type '{node.id}' has no registered semantics", node.location,
-                             expected="a runner registered with carve.runtime.registry.register_runner")
+            factory = runner_factory(node.id)
+            if factory is None:
+                raise CarveError(f"node type '{node.id}' has no registered semantics", node.location,
+                                 expected="a runner registered with carve.runtime.registry.register_runner")
+            runner = factory(node, self.machine, children)
         runners[node.uid] = runner
         return runner
 
