@@ -1,0 +1,276 @@
+"""YAML read with the file, line and column of every key and value.
+
+carve's contracts and properties files are YAML, and every problem in them must be
+reported at its line. PyYAML's constructed Python objects forget where they came from,
+so the loaders read PyYAML's composed node graph (``yaml.compose``) instead, wrapped in
+three small immutable types: :class:`YMap`, :class:`YList` and :class:`YScalar`.
+
+Keys are compared by their text as written: YAML 1.1 reads a plain ``no`` or ``on`` as a
+boolean, but ``precedence: {no: P, before: Q}`` must keep its key ``no``. Duplicate
+keys, which PyYAML accepts silently, are errors. A scalar with an unknown tag is an
+error too, because it is nearly always an expression starting with ``!`` that YAML
+took for a tag (``requires: !found``).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable, Iterator, Union
+
+import yaml
+from yaml.constructor import ConstructorError, SafeConstructor
+
+from carve.errors import CarveError, SourceLocation
+
+_STANDARD_TAG = "tag:yaml.org,2002:"
+
+
+class LocatedText(str):
+    """Text that remembers where it was written (a ``str`` everywhere else).
+
+    Contract templates keep their expression texts until a leaf's ports are known;
+    carrying the location inside the text lets an error found at bind time still
+    point at the YAML line without widening the template dataclasses.
+    """
+
+    location: SourceLocation
+    source_line: str  # the file's line where the text starts
+
+    def __new__(cls, text: str, location: SourceLocation, source_line: str = "") -> LocatedText:
+        self = super().__new__(cls, text)
+        self.location = location
+        self.source_line = source_line
+        return self
+
+
+def location_of(text: str, default: SourceLocation) -> SourceLocation:
+    """Where ``text`` was written, when it is a :class:`LocatedText`."""
+    return text.location if isinstance(text, LocatedText) else default
+
+
+@dataclass(frozen=True, slots=True)
+class YScalar:
+    """A scalar: ``value`` as YAML resolves it, ``text`` as written (unquoted)."""
+
+    value: object
+    text: str
+    style: str | None  # None for a plain scalar, else one of ' " | >
+    location: SourceLocation
+    source_line: str
+
+    @property
+    def is_null(self) -> bool:
+        return self.value is None
+
+    def expression_location(self) -> SourceLocation:
+        """Where the scalar's content starts, so a caret lands inside an expression."""
+        if self.style in ("'", '"'):
+            return SourceLocation(self.location.file, self.location.line, self.location.column + 1)
+        if self.style in ("|", ">"):
+            return SourceLocation(self.location.file, self.location.line + 1, 0)
+        return self.location
+
+    def located(self) -> LocatedText:
+        block = self.style in ("|", ">")
+        return LocatedText(self.text, self.expression_location(), "" if block else self.source_line)
+
+
+@dataclass(frozen=True, slots=True)
+class YList:
+    items: tuple[YNode, ...]
+    location: SourceLocation
+    source_line: str
+
+    def __iter__(self) -> Iterator[YNode]:
+        return iter(self.items)
+
+
+@dataclass(frozen=True, slots=True)
+class YMap:
+    entries: tuple[tuple[YScalar, YNode], ...]
+    location: SourceLocation
+    source_line: str
+
+    def get(self, key: str) -> YNode | None:
+        for name, value in self.entries:
+            if name.text == key:
+                return value
+        return None
+
+    def key(self, key: str) -> YScalar | None:
+        for name, _ in self.entries:
+            if name.text == key:
+                return name
+        return None
+
+    def keys(self) -> tuple[str, ...]:
+        return tuple(name.text for name, _ in self.entries)
+
+    def __iter__(self) -> Iterator[tuple[YScalar, YNode]]:
+        return iter(self.entries)
+
+
+YNode = Union[YScalar, YList, YMap]
+
+
+def load_yaml(path: str | os.PathLike[str]) -> YNode:
+    """Read and compose a YAML file; an empty file is an empty mapping."""
+    file = Path(path)
+    try:
+        text = file.read_text(encoding="utf-8")
+    except OSError as error:
+        raise CarveError(f"cannot read {file}: {error.strerror or error}", SourceLocation(str(file))) from None
+    return parse_yaml(text, str(file))
+
+
+def parse_yaml(text: str, filename: str) -> YNode:
+    lines = text.splitlines()
+    try:
+        node = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.MarkedYAMLError as error:
+        mark = error.problem_mark or error.context_mark
+        line = mark.line + 1 if mark is not None else 0
+        column = mark.column + 1 if mark is not None else 0
+        problem = error.problem or error.context or "invalid YAML"
+        hint = " (quote an expression that contains ': ', '#', or starts with '!', '&', '*', '[' or '{')"
+        raise CarveError(f"invalid YAML: {problem}{hint}", SourceLocation(filename, line, column),
+                         source_line=lines[line - 1] if 0 < line <= len(lines) else None) from None
+    except yaml.YAMLError as error:
+        raise CarveError(f"invalid YAML: {error}", SourceLocation(filename)) from None
+    if node is None:
+        return YMap((), SourceLocation(filename, 1, 1), lines[0] if lines else "")
+    return _Wrapper(filename, lines).wrap(node)
+
+
+class _Wrapper:
+    def __init__(self, filename: str, lines: list[str]) -> None:
+        self.filename = filename
+        self.lines = lines
+        self.constructor = SafeConstructor()
+
+    def where(self, node: yaml.Node) -> tuple[SourceLocation, str]:
+        mark = node.start_mark
+        line = self.lines[mark.line] if mark.line < len(self.lines) else ""
+        return SourceLocation(self.filename, mark.line + 1, mark.column + 1), line
+
+    def wrap(self, node: yaml.Node) -> YNode:
+        location, line = self.where(node)
+        if isinstance(node, yaml.MappingNode):
+            return self.mapping(node, location, line)
+        if isinstance(node, yaml.SequenceNode):
+            return YList(tuple(self.wrap(item) for item in node.value), location, line)
+        assert isinstance(node, yaml.ScalarNode)
+        return self.scalar(node, location, line)
+
+    def scalar(self, node: yaml.ScalarNode, location: SourceLocation, line: str) -> YScalar:
+        if not str(node.tag).startswith(_STANDARD_TAG):
+            raise CarveError(f"YAML reads '{node.tag}' as a tag", location, source_line=line,
+                             expected="an expression starting with '!' in quotes, e.g. \"!found\"")
+        try:
+            value = self.constructor.construct_object(node)
+        except ConstructorError as error:
+            raise CarveError(f"invalid YAML value: {error.problem}", location, source_line=line) from None
+        return YScalar(value, str(node.value), node.style, location, line)
+
+    def mapping(self, node: yaml.MappingNode, location: SourceLocation, line: str) -> YMap:
+        entries: list[tuple[YScalar, YNode]] = []
+        seen: dict[str, YScalar] = {}
+        for key_node, value_node in node.value:
+            key = self.wrap(key_node)
+            if not isinstance(key, YScalar):
+                raise error_at(key, "a mapping key must be a name", expected="a name", found=describe(key))
+            if key.text in seen:
+                raise error_at(key, f"the key '{key.text}' appears twice (first at line {seen[key.text].location.line})")
+            seen[key.text] = key
+            entries.append((key, self.wrap(value_node)))
+        return YMap(tuple(entries), location, line)
+
+
+def error_at(node: YNode, message: str, *, expected: str | None = None, found: str | None = None,
+             choices: Iterable[str] | None = None) -> CarveError:
+    """A :class:`CarveError` at ``node``'s line, showing the line."""
+    return CarveError(message, node.location, expected=expected, found=found, choices=choices,
+                      source_line=node.source_line)
+
+
+def describe(node: YNode) -> str:
+    """What a node is, for the ``found:`` part of a message."""
+    if isinstance(node, YMap):
+        return "a mapping" if node.entries else "an empty mapping"
+    if isinstance(node, YList):
+        return "a list"
+    value = node.value
+    if value is None:
+        return "nothing"
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, (int, float)):
+        return f"the number {node.text}"
+    return f"the text '{node.text}'"
+
+
+def check_keys(node: YMap, what: str, allowed: Iterable[str], required: Iterable[str] = ()) -> None:
+    """Reject unknown keys (suggesting the closest) and report missing required ones."""
+    allowed = tuple(allowed)
+    for key, _ in node:
+        if key.text not in allowed:
+            raise error_at(key, f"unknown key '{key.text}' in {what}", found=key.text, choices=allowed)
+    for name in required:
+        if node.get(name) is None:
+            raise error_at(node, f"{what} needs the key '{name}'", expected=f"{name}: ...",
+                           found="keys " + ", ".join(node.keys()) if node.entries else "no keys")
+
+
+def description_of(spec: YMap) -> str:
+    """The optional ``description:`` of a mapping ("" when absent or empty)."""
+    node = spec.get("description")
+    return "" if node is None or (isinstance(node, YScalar) and node.is_null) else as_text(node, "a description")
+
+
+def as_map(node: YNode, what: str) -> YMap:
+    if not isinstance(node, YMap):
+        if isinstance(node, YScalar) and node.is_null:
+            return YMap((), node.location, node.source_line)
+        raise error_at(node, f"{what} must be a mapping", expected="key: value lines", found=describe(node))
+    return node
+
+
+def as_list(node: YNode, what: str, *, single: bool = False) -> YList:
+    """A list; with ``single`` a lone scalar is read as a list of one."""
+    if isinstance(node, YList):
+        return node
+    if isinstance(node, YScalar) and node.is_null:
+        return YList((), node.location, node.source_line)
+    if single and isinstance(node, YScalar):
+        return YList((node,), node.location, node.source_line)
+    raise error_at(node, f"{what} must be a list", expected="[a, b] or '- item' lines", found=describe(node))
+
+
+def as_scalar(node: YNode, what: str) -> YScalar:
+    if not isinstance(node, YScalar) or node.is_null:
+        raise error_at(node, f"{what} must be a single value", found=describe(node))
+    return node
+
+
+def as_text(node: YNode, what: str) -> str:
+    return as_scalar(node, what).text
+
+
+def as_bool(node: YNode, what: str) -> bool:
+    scalar = as_scalar(node, what)
+    if not isinstance(scalar.value, bool):
+        raise error_at(node, f"{what} must be true or false", expected="true or false", found=describe(node))
+    return scalar.value
+
+
+def as_int(node: YNode, what: str, *, minimum: int | None = None) -> int:
+    scalar = as_scalar(node, what)
+    value = scalar.value
+    if not isinstance(value, int) or isinstance(value, bool):
+        raise error_at(node, f"{what} must be an integer", expected="an integer", found=describe(node))
+    if minimum is not None and value < minimum:
+        raise error_at(node, f"{what} must be at least {minimum}", expected=f"an integer >= {minimum}",
+                       found=str(value))
+    return value
