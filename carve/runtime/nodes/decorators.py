@@ -70,7 +70,9 @@ class RepeatRunner(DecoratorRunner):
             before = m.status[self.child.uid]
             result = self.child.execute()
             if result == SUCCESS:
-                count += 1
+                # With -1 cycles the count is never read: it stays 0, which keeps the
+                # state space finite for the model checker (BT.CPP counts on unseen).
+                count += cycles != -1
                 loop = count < cycles or cycles == -1
                 self.reset_child()
                 if before == IDLE and loop:
@@ -124,7 +126,7 @@ class RetryRunner(DecoratorRunner):
                 self.reset_child()
                 return SUCCESS
             if result == FAILURE:
-                tries += 1
+                tries += attempts != -1  # unread with -1 attempts: kept at 0 (see RepeatRunner)
                 loop = tries < attempts or attempts == -1
                 self.reset_child()
                 if before == IDLE and loop:
