@@ -1,0 +1,341 @@
+"""``carve skills serve CONFIG``: skill servers as separate processes, found by name.
+
+CONFIG is YAML::
+
+    host: 127.0.0.1                # where every server listens (default 127.0.0.1)
+    nameserver: 10000              # the name service's port (default 10000; 0: any free port)
+    registry: skills.registry.yaml # optional: written when all servers are up, removed on stop
+    blackboard:                    # optional
+      name: /blackboard            # (default)
+      ini: blackboard.ini          # initial contents; relative to CONFIG's directory
+      port: 0
+    servers:
+      - name: /navigation_module
+        class: nav_skills:GoTo     # module:Class, a TickServer; CONFIG's directory is on sys.path
+        port: 0                    # 0: any free port (default)
+        args: {speed: 0.5}         # keyword arguments of the class (optional)
+
+The name service runs in this process; each server runs in its own process (spawned,
+so nothing of this process is shared), binds its port, registers its name with the
+name service and serves until SIGTERM/SIGINT, or until this process is gone (even
+killed with SIGKILL). Stopping this process stops them all: SIGTERM, a bounded join,
+then SIGKILL for any that did not stop.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import multiprocessing
+import signal
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from multiprocessing.process import BaseProcess
+from pathlib import Path
+from types import FrameType
+from typing import Any, Sequence
+
+from carve.errors import CarveError, SourceLocation
+from carve.skills.blackboard import BlackboardServer, load_ini
+from carve.skills.interface import thrift
+from carve.skills.registry import NAME_SERVICE_PORT, NameServer, RegistryError, register, unregister, \
+    write_registry_file
+from carve.skills.tick_server import TickServer
+from carve.skills.transport import Address, ThriftServer
+from carve.skills.yamlfile import Located, load_yaml
+
+_TOP_KEYS = ("host", "nameserver", "registry", "blackboard", "servers")
+_SERVER_KEYS = ("name", "class", "port", "args")
+_BLACKBOARD_KEYS = ("name", "ini", "port")
+_BLACKBOARD_CLASS = f"{BlackboardServer.__module__}:{BlackboardServer.__name__}"
+
+
+@dataclass(frozen=True)
+class ServerSpec:
+    """One server to run: its name, ``module:Class``, port (0: any) and constructor arguments."""
+
+    name: str
+    class_path: str
+    port: int = 0
+    args: dict[str, Any] = field(default_factory=dict)
+    location: SourceLocation = SourceLocation("<config>")
+
+
+@dataclass(frozen=True)
+class ServeConfig:
+    servers: tuple[ServerSpec, ...]
+    host: str = "127.0.0.1"
+    nameserver_port: int = NAME_SERVICE_PORT
+    registry_file: Path | None = None
+    directory: Path = Path(".")
+
+
+def load_config(path: str | Path) -> ServeConfig:
+    """Reads a CONFIG file; CarveError at file:line."""
+    data = load_yaml(path)
+    directory = Path(path).resolve().parent
+    if not isinstance(data, Located):
+        raise CarveError("the configuration must be a mapping", SourceLocation(str(path), 1),
+                         expected=f"keys {', '.join(_TOP_KEYS)}")
+    _known_keys(data, _TOP_KEYS)
+    servers = [_server(entry, data) for entry in _list(data, "servers")]
+    board = data.get("blackboard")
+    if board is not None:
+        servers.append(_blackboard(board, data, directory))
+    seen: dict[str, ServerSpec] = {}
+    for spec in servers:
+        if spec.name in seen:
+            raise CarveError(f"two servers are named '{spec.name}' (first at line {seen[spec.name].location.line})",
+                             spec.location)
+        seen[spec.name] = spec
+    if not servers:
+        raise CarveError("no servers to serve", data.where(), expected="a list 'servers' or a 'blackboard'")
+    registry = data.get("registry")
+    if registry is not None and not isinstance(registry, str):
+        raise CarveError("'registry' is the path of the registry file to write", data.where("registry"))
+    if registry and not (directory / registry).parent.is_dir():
+        raise CarveError(f"the directory of the registry file does not exist: {(directory / registry).parent}",
+                         data.where("registry"))
+    return ServeConfig(tuple(servers), _text(data, "host", "127.0.0.1"), _port(data, "nameserver", NAME_SERVICE_PORT),
+                       directory / registry if registry else None, directory)
+
+
+def _known_keys(mapping: Located, keys: Sequence[str]) -> None:
+    for key in mapping:
+        if key not in keys:
+            raise CarveError(f"unknown key '{key}'", mapping.where(key), found=key, choices=keys)
+
+
+def _list(data: Located, key: str) -> list[Any]:
+    value = data.get(key, [])
+    if not isinstance(value, list):
+        raise CarveError(f"'{key}' must be a list", data.where(key))
+    return value
+
+
+def _text(mapping: Located, key: str, default: str | None = None) -> str:
+    value = mapping.get(key, default)
+    if not isinstance(value, str) or not value.strip():
+        raise CarveError(f"'{key}' must be a non-empty text" if key in mapping else f"'{key}' is missing",
+                         mapping.where(key))
+    return value.strip()
+
+
+def _port(mapping: Located, key: str, default: int) -> int:
+    value = mapping.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value < 65536:
+        raise CarveError(f"'{key}' must be a port number (0: any free port)", mapping.where(key), found=repr(value))
+    return value
+
+
+def _server(entry: Any, data: Located) -> ServerSpec:
+    if not isinstance(entry, Located):
+        raise CarveError("each server is a mapping", data.where("servers"), expected=f"keys {', '.join(_SERVER_KEYS)}")
+    _known_keys(entry, _SERVER_KEYS)
+    args = entry.get("args", {})
+    if not isinstance(args, dict):
+        raise CarveError("'args' must be a mapping of keyword arguments", entry.where("args"))
+    class_path = _text(entry, "class")
+    if ":" not in class_path:
+        raise CarveError("'class' is module:Class", entry.where("class"), found=class_path,
+                         expected="e.g. nav_skills:GoTo")
+    return ServerSpec(_text(entry, "name"), class_path, _port(entry, "port", 0), dict(args), entry.where())
+
+
+def _blackboard(board: Any, data: Located, directory: Path) -> ServerSpec:
+    if not isinstance(board, Located):
+        raise CarveError("'blackboard' is a mapping", data.where("blackboard"),
+                         expected=f"keys {', '.join(_BLACKBOARD_KEYS)}")
+    _known_keys(board, _BLACKBOARD_KEYS)
+    args = {"ini": str(directory / _text(board, "ini"))} if "ini" in board else {}
+    return ServerSpec(_text(board, "name", "/blackboard"), _BLACKBOARD_CLASS, _port(board, "port", 0), args,
+                      board.where())
+
+
+def load_server_class(spec: ServerSpec) -> type[TickServer]:
+    """The TickServer subclass ``spec.class_path`` names; CarveError at the spec's line."""
+    module_name, _, class_name = spec.class_path.partition(":")
+    try:
+        module = importlib.import_module(module_name)
+    except Exception as exc:
+        raise CarveError(f"cannot import the module of {spec.name}: {type(exc).__name__}: {exc}", spec.location,
+                         found=module_name) from None
+    found = getattr(module, class_name, None)
+    if not isinstance(found, type) or not issubclass(found, TickServer):
+        raise CarveError(f"{spec.class_path} is not a TickServer class", spec.location,
+                         expected="a subclass of carve.skills.tick_server.TickServer")
+    return found
+
+
+class Serving:
+    """The name service (in this process) and one process per server, as a context manager.
+
+    ``startup_timeout_s`` [s] bounds the wait for every server to register;
+    ``stop_timeout_s`` [s] how long stopping waits before killing.
+    """
+
+    def __init__(self, config: ServeConfig, *, startup_timeout_s: float = 10.0, stop_timeout_s: float = 2.0) -> None:
+        self.config = config
+        self.startup_timeout_s = startup_timeout_s
+        self.stop_timeout_s = stop_timeout_s
+        self.processes: dict[str, BaseProcess] = {}
+        self.addresses: dict[str, Address] = {}
+        self._names = NameServer()
+        self._name_server: ThriftServer | None = None
+        self._wrote_registry = False
+
+    @property
+    def nameserver(self) -> Address:
+        assert self._name_server is not None, "not started"
+        return self._name_server.address
+
+    def start(self) -> None:
+        """Starts everything and waits until every server has registered."""
+        if str(self.config.directory) not in sys.path:
+            sys.path.insert(0, str(self.config.directory))
+        for spec in self.config.servers:
+            load_server_class(spec)
+            if "ini" in spec.args:
+                load_ini(spec.args["ini"])
+        try:
+            self._name_server = self._names.serve(self.config.host, self.config.nameserver_port)
+        except OSError as exc:
+            raise RegistryError(f"the name service cannot listen on {self.config.host}:"
+                                f"{self.config.nameserver_port}: {exc.strerror or exc}") from None
+        context = multiprocessing.get_context("spawn")
+        try:
+            for spec in self.config.servers:
+                process = context.Process(target=_serve_one, name=f"carve skill {spec.name}", args=(
+                    spec.name, spec.class_path, spec.port, spec.args, self.config.host, self.nameserver))
+                process.start()
+                self.processes[spec.name] = process
+            self._wait_until_registered()
+        except BaseException:
+            self.stop()
+            raise
+        if self.config.registry_file is not None:
+            write_registry_file(self.config.registry_file, self.addresses,
+                                f"written by carve skills serve; name service at {self.nameserver}")
+            self._wrote_registry = True
+
+    def _wait_until_registered(self) -> None:
+        deadline = time.monotonic() + self.startup_timeout_s
+        while True:
+            registered = self._names.servers()
+            missing = [spec for spec in self.config.servers if spec.name not in registered]
+            if not missing:
+                self.addresses = {spec.name: registered[spec.name] for spec in self.config.servers}
+                return
+            for spec in missing:
+                code = self.processes[spec.name].exitcode
+                if code is not None:
+                    raise CarveError(f"the skill server {spec.name} exited with code {code} before it was ready "
+                                     "(its message is above)", spec.location)
+            if time.monotonic() > deadline:
+                raise CarveError(f"the skill server {missing[0].name} did not register within "
+                                 f"{self.startup_timeout_s} s", missing[0].location)
+            time.sleep(0.02)
+
+    def exited(self) -> dict[str, int]:
+        """The servers whose process has exited, with their exit codes."""
+        return {name: p.exitcode for name, p in self.processes.items() if p.exitcode is not None}
+
+    def stop(self) -> None:
+        """SIGTERM to every server, a join bounded by ``stop_timeout_s``, SIGKILL to the rest."""
+        for process in self.processes.values():
+            if process.is_alive():
+                process.terminate()
+        deadline = time.monotonic() + self.stop_timeout_s
+        for process in self.processes.values():
+            process.join(max(0.0, deadline - time.monotonic()))
+        for process in self.processes.values():
+            if process.is_alive():
+                process.kill()
+                process.join(1.0)
+        if self._name_server is not None:
+            self._name_server.close()
+            self._name_server = None
+        if self._wrote_registry and self.config.registry_file is not None:
+            self.config.registry_file.unlink(missing_ok=True)
+            self._wrote_registry = False
+
+    def __enter__(self) -> Serving:
+        self.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+
+def _serve_one(name: str, class_path: str, port: int, args: dict[str, Any], host: str, nameserver: Address) -> None:
+    """A server process: serve ``class_path`` as ``name`` until SIGTERM/SIGINT."""
+    stop = threading.Event()
+
+    def on_signal(signum: int, frame: FrameType | None) -> None:
+        stop.set()
+
+    signal.signal(signal.SIGTERM, on_signal)
+    signal.signal(signal.SIGINT, on_signal)
+    parent = multiprocessing.parent_process()
+    if parent is not None:  # stop too if carve skills serve dies without stopping us (SIGKILL)
+        threading.Thread(target=_set_when_gone, args=(parent, stop), name="parent watch", daemon=True).start()
+    try:
+        skill = load_server_class(ServerSpec(name, class_path))(**args)
+        skill.name = name
+        server = ThriftServer(getattr(thrift, skill.service_name), skill, host, port, name=name).start()
+        register(nameserver, name, server.address)
+    except Exception as exc:
+        print(f"error: the skill server {name} did not start: {exc}", file=sys.stderr, flush=True)
+        sys.exit(2)
+    stop.wait()  # a signal handler sets it (the wait returns at once)
+    try:
+        unregister(nameserver, name)
+    except CarveError:
+        pass  # the name service stopped first
+    server.close()
+    skill.request_terminate()
+
+
+def _set_when_gone(process: BaseProcess, event: threading.Event) -> None:
+    process.join()
+    event.set()
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``carve skills serve CONFIG``: serve until SIGINT/SIGTERM. Exit code 2 on bad input."""
+    parser = argparse.ArgumentParser(prog="carve skills serve",
+                                     description="Run skill servers as separate processes, found by name.")
+    parser.add_argument("config", help="YAML file listing the servers (see carve/skills/serve.py)")
+    args = parser.parse_args(argv)
+    stop = threading.Event()
+
+    def on_signal(signum: int, frame: FrameType | None) -> None:
+        stop.set()
+
+    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        with Serving(load_config(args.config)) as serving:
+            print(f"name service at {serving.nameserver}", flush=True)
+            for name, address in serving.addresses.items():
+                print(f"{name} at {address} (pid {serving.processes[name].pid})", flush=True)
+            print("ready", flush=True)
+            reported: set[str] = set()
+            while not stop.wait(0.2):
+                for name, code in serving.exited().items():
+                    if name not in reported:
+                        reported.add(name)
+                        print(f"warning: the skill server {name} exited with code {code}", file=sys.stderr, flush=True)
+    except CarveError as exc:
+        print(exc, file=sys.stderr)
+        return 2
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    print("stopped", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
