@@ -43,6 +43,76 @@ def _lint(args: argparse.Namespace) -> int:
     return status
 
 
+def _verify(args: argparse.Namespace) -> int:
+    from carve.check import reports
+    from carve.check.verify import verify
+    from carve.model.properties_yaml import load_for_tree
+    from carve.model.xml_loader import load_tree
+    from carve.runtime.machine import TickMode
+    from carve.runtime.trace import write_jsonl
+
+    tree = load_tree(args.tree)
+    bound, props = load_for_tree(args.properties, tree)
+    assumed = [tree.node(uid).name for uid in bound.assumed]
+    if assumed:
+        note = f"assumed 'anything may happen' for leaves without a contract: {', '.join(assumed)}"
+        if args.strict:
+            raise CarveError(f"--strict: {note}", tree.root.location, expected="a contract for every leaf")
+        print(f"note: {note}", file=sys.stderr)
+    selected = [p for p in props.properties if not args.property or p.name in args.property]
+    unknown = set(args.property or ()) - {p.name for p in props.properties}
+    if unknown:
+        raise CarveError(f"unknown property '{sorted(unknown)[0]}'", found=sorted(unknown)[0],
+                         choices=[p.name for p in props.properties])
+    mode = TickMode(args.mode)
+    results = verify(tree, bound, selected, engine=args.engine, timeout_s=args.timeout, mode=mode)
+    if args.format == "sarif":
+        text = reports.to_sarif_text(results)
+    elif args.format == "junit":
+        text = reports.to_junit(results, tree, args.tree)
+    else:
+        text = reports.to_text(results, tree)
+    if args.output:
+        with open(args.output, "w") as out:
+            out.write(text)
+    else:
+        print(text)
+    traced = [r for r in results if r.trace is not None and r.trace.steps]
+    if args.trace_out and traced:
+        write_jsonl(traced[0].trace, args.trace_out)  # type: ignore[arg-type]
+    return reports.exit_code(results, args.allow_bounded)
+
+
+def _replay(args: argparse.Namespace) -> int:
+    from carve.check.replay import replay
+    from carve.check.system import System
+    from carve.model.properties_yaml import load_for_tree
+    from carve.model.xml_loader import load_tree
+    from carve.runtime.machine import TickMode
+    from carve.runtime.trace import read_jsonl
+
+    trace = read_jsonl(args.trace)
+    properties = args.properties or trace.properties
+    if not properties:
+        raise CarveError("the trace does not name its properties file", expected="--properties FILE")
+    tree = load_tree(trace.tree)
+    bound, props = load_for_tree(properties, tree)
+    matching = [p for p in props.properties if p.name == trace.property]
+    if not matching:
+        raise CarveError(f"the trace's property '{trace.property}' is not in {properties}",
+                         found=str(trace.property), choices=[p.name for p in props.properties])
+    system = System(tree, bound, TickMode(trace.mode), trace.period_ms)
+    result = replay(trace, system, matching[0])
+    print(result.message)
+    return 0 if result.confirmed else 1
+
+
+def _skills(args: argparse.Namespace) -> int:
+    from carve.skills.serve import main as serve
+
+    return serve(args.rest)
+
+
 def _show(args: argparse.Namespace) -> int:
     from carve.model.outline import outline
     from carve.model.xml_loader import load_tree
@@ -66,6 +136,32 @@ def build_parser() -> argparse.ArgumentParser:
     lint = commands.add_parser("lint", help="load trees and report problems without running anything")
     lint.add_argument("trees", nargs="+", help="BehaviorTree.CPP XML files")
     lint.set_defaults(run=_lint)
+
+    verify = commands.add_parser("verify", help="prove or refute the properties of a tree with its contracts")
+    verify.add_argument("tree", help="BehaviorTree.CPP XML file")
+    verify.add_argument("properties", help="properties YAML file (it names the contracts it uses)")
+    verify.add_argument("--engine", default="auto", choices=("auto", "explicit", "bmc", "kind", "pdr"),
+                        help="model-checking engine (default: auto)")
+    verify.add_argument("--timeout", type=float, default=30.0, help="time limit per property in [s] (default 30)")
+    verify.add_argument("--mode", default="once", choices=("once", "exactly"), help="BT.CPP tick mode")
+    verify.add_argument("--format", default="text", choices=("text", "sarif", "junit"), help="report format")
+    verify.add_argument("--output", help="write the report to this file instead of standard output")
+    verify.add_argument("--trace-out", help="write the first counterexample (or witness) as JSON lines")
+    verify.add_argument("--property", action="append", help="check only this property (repeatable)")
+    verify.add_argument("--strict", action="store_true", help="fail when a leaf has no contract")
+    verify.add_argument("--allow-bounded", action="store_true",
+                        help="let HOLDS UP TO K (no proof) pass the exit code")
+    verify.set_defaults(run=_verify)
+
+    replay = commands.add_parser("replay", help="re-run a counterexample on the runtime core and confirm it")
+    replay.add_argument("trace", help="trace file written by carve verify --trace-out (JSON lines)")
+    replay.add_argument("--properties", help="properties file (default: the one named in the trace)")
+    replay.set_defaults(run=_replay)
+
+    skills = commands.add_parser("skills", help="skill servers: 'carve skills serve CONFIG'")
+    skills.add_argument("action", choices=("serve",))
+    skills.add_argument("rest", nargs=argparse.REMAINDER, help="CONFIG (see carve/skills/serve.py)")
+    skills.set_defaults(run=_skills)
 
     show = commands.add_parser("show", help="print a tree as an outline with uids and lines")
     show.add_argument("tree")
