@@ -1,0 +1,849 @@
+"""The closed system, concretely: a tree, its leaves' contracts and the world they act in.
+
+:class:`System` is the reference semantics every engine agrees with. One step is:
+
+1. the environment acts: each :class:`~carve.model.world.EnvironmentUpdate`, in the
+   order written, is considered on the world *as the earlier updates left it*: when its
+   ``when`` holds it is applied (``always``) or may be applied (a choice); its
+   assignments run in order, each ``any_of(...)`` a choice among values;
+2. the root is ticked once (``tickOnce`` or ``tickExactlyOnce``) through the pure step
+   function of :mod:`carve.runtime.engine`; every external leaf answers as its contract
+   allows (:mod:`carve.model.contracts`), each answer a choice, and the chosen outcome's
+   effects are applied at once, in order, so later leaves of the same tick see them;
+   a RUNNING leaf that is halted applies its ``halt_effects``;
+3. the clock advances by ``period_ms``.
+
+Properties are evaluated on the state after each step (and on the initial states, before
+any tick: ``tick == 0``, ``root == IDLE``, nothing ticked). The state keeps the last
+tick's :class:`Observation`, so every observable of :mod:`carve.model.properties` is a
+function of a single state.
+
+Finite by construction: the clock is stored relative to the timers' deadlines (a state
+has ``now_ms == 0``), a leaf's count of consecutive RUNNING answers saturates where its
+contract stops telling counts apart, and the tick counter saturates at ``tick_cap + 1``
+(``tick`` is exact up to ``tick_cap``; :func:`tick_cap_for` picks a cap that keeps every
+comparison of ``tick`` with a constant in the given properties exact).
+
+Choices are enumerated by re-running the pure step with an oracle that follows a prefix
+of choice indices and records the branching points it meets (a DFS over choice
+sequences); :meth:`System.step` replays given :class:`Choices` and rejects choices the
+contracts do not allow. A ``tickOnce`` whose passes can repeat (RetryUntilSuccessful of
+-1 attempts over a leaf that may fail synchronously again and again) has endlessly many
+choice sequences but finitely many results: a sequence is cut off when a pass starts as
+an earlier pass of the same tick did (a shorter sequence leads to the same states), and
+``System.endless_ticks`` records that the tick could also go on forever. A state whose
+every tick is endless is an error (BT.CPP would hang).
+
+Decisions on the contract semantics (:mod:`carve.model.contracts`):
+
+- a leaf *starts* when it is ticked while its stored status is IDLE; ``requires`` is
+  evaluated then, on the world as the earlier leaves of the tick left it;
+- its count of consecutive RUNNING answers continues only when it is ticked while
+  RUNNING (any other tick starts from 0), and is forgotten when it stops RUNNING;
+- a condition with ``outcomes`` but no ``returns`` follows the action rules;
+- every halt of a RUNNING external leaf is recorded in :class:`Choices` (outcome ``H``),
+  with the values its ``halt_effects``' ``any_of`` picked.
+
+A :class:`System` owns one compiled :class:`~carve.runtime.engine.Engine`: use it from
+one thread at a time.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+from typing import Callable, Hashable, Iterable, Mapping, Sequence, cast
+
+from carve.errors import CarveError, SourceLocation
+from carve.model.contracts import BoundModel, Contract, LeafKind, Outcome
+from carve.model.expr import (BUILTIN_FUNCTIONS, Compiled, Expr, FloatLiteral, FunctionRegistry, FunctionSpec,
+                              IntLiteral, Name, ScriptError, common_type, compile_expression, to_source)
+from carve.model.expr import Environment as ExprEnvironment
+from carve.model.expr.ast import children
+from carve.model.expr.errors import Fault
+from carve.model.expr.values import describe, to_bool
+from carve.model.ir import Category, Tree
+from carve.model.observables import NODE_OBSERVABLES, ROOT, STATUS_VALUES, TICK, resolve_node
+from carve.model.properties import Property
+from carve.model.world import Assignment, Domain, Kind, Variable
+from carve.runtime.engine import Engine, TickResult
+from carve.runtime.machine import LeafContext, TickMode
+from carve.runtime.nodes.timers import DelayRunner, SleepRunner, TimeoutRunner
+from carve.runtime.state import TreeState, Value
+from carve.runtime.status import IDLE, RUNNING, SUCCESS, Status
+from carve.runtime.trace import EnvironmentChoice, LeafChoice
+
+__all__ = ["Choices", "ChoiceError", "Observation", "StateView", "System", "SystemState", "EFFECT_FUNCTIONS",
+           "tick_cap_for",
+           "EnvironmentChoice", "LeafChoice"]
+
+_LETTER = {"SUCCESS": "S", "FAILURE": "F"}
+_STATUS_OF_LETTER = {"S": Status.SUCCESS, "F": Status.FAILURE, "R": Status.RUNNING}
+
+
+class ChoiceError(CarveError):
+    """Choices that the tree, its contracts or the environment do not allow."""
+
+
+class _PassesRepeat(Exception):
+    """A pass of a tickOnce starts as an earlier pass of the same tick did."""
+
+
+@dataclass(frozen=True, slots=True)
+class Observation:
+    """What the last root tick did (all empty for an initial state, with ``tick == 0``)."""
+
+    root: int = IDLE  # the status the root tick returned
+    returned: tuple[tuple[int, int], ...] = ()  # (uid, last status returned in this tick), by uid
+    ticked: frozenset[int] = frozenset()
+    halted: frozenset[int] = frozenset()  # halted while RUNNING
+    started: frozenset[int] = frozenset()  # ticked while IDLE
+    succeeded: frozenset[int] = frozenset()  # returned SUCCESS at least once in this tick
+    tick: int = 0  # saturated at the system's tick_cap + 1
+    violations: tuple[int, ...] = ()  # leaves started while their `requires` was false
+    conflicts: tuple[tuple[str, int, int], ...] = ()  # (resource, uid_a < uid_b) held by two RUNNING leaves
+
+    def last_status(self, uid: int) -> int | None:
+        for node, status in self.returned:
+            if node == uid:
+                return status
+        return None
+
+
+@dataclass(frozen=True, slots=True)
+class SystemState:
+    """A state of the closed system: plain, hashable data."""
+
+    tree: TreeState
+    world: tuple[tuple[str, Value], ...]  # world variables (not blackboard ones), sorted by name
+    running: tuple[tuple[int, int], ...]  # (contract leaf uid, consecutive RUNNING answers), nonzero only
+    observation: Observation = field(default_factory=Observation)
+
+    def value(self, name: str) -> Value | None:
+        for key, value in self.world:
+            if key == name:
+                return value
+        return None
+
+
+@dataclass(frozen=True, slots=True)
+class Choices:
+    """Everything chosen in one step: per environment update in order, per leaf event in order."""
+
+    environment: tuple[EnvironmentChoice, ...] = ()
+    leaves: tuple[LeafChoice, ...] = ()
+
+
+# --- labels of choice points -------------------------------------------------------------------
+
+Label = tuple[Hashable, ...]
+
+
+def _typed(value: Value) -> tuple[str, Value]:
+    return (type(value).__name__, value)
+
+
+def _flatten(choices: Choices) -> list[Label]:
+    labels: list[Label] = []
+    for env in choices.environment:
+        labels.append(("fire", env.update, env.fired))
+        labels.extend(("pick", *_typed(v)) for v in env.picks)
+    for leaf in choices.leaves:
+        labels.append(("halt", leaf.uid) if leaf.outcome == "H" else ("leaf", leaf.uid, leaf.outcome, leaf.index))
+        labels.extend(("pick", *_typed(v)) for v in leaf.picks)
+    return labels
+
+
+def _describe_label(label: Label) -> str:
+    kind = label[0]
+    if kind == "fire":
+        return f"update '{label[1]}' {'fired' if label[2] else 'not fired'}"
+    if kind == "pick":
+        return f"any_of value {describe(cast(Value, label[2]))}"
+    if kind == "halt":
+        return f"halt of leaf {label[1]}"
+    index = "" if label[3] is None else f" (outcome {label[3]})"
+    return f"leaf {label[1]} -> {label[2]}{index}"
+
+
+class _Decider:
+    def choose(self, labels: Sequence[Label], what: str) -> int:
+        raise NotImplementedError
+
+
+class _Explorer(_Decider):
+    """Follows a prefix of choice indices, then takes the first option; records sizes."""
+
+    __slots__ = ("prefix", "taken", "sizes")
+
+    def __init__(self, prefix: Sequence[int]) -> None:
+        self.prefix = prefix
+        self.taken: list[int] = []
+        self.sizes: list[int] = []
+
+    def choose(self, labels: Sequence[Label], what: str) -> int:
+        i = len(self.taken)
+        k = self.prefix[i] if i < len(self.prefix) else 0
+        self.taken.append(k)
+        self.sizes.append(len(labels))
+        return k
+
+
+class _Replayer(_Decider):
+    """Follows given choices; a choice the step does not offer is a :class:`ChoiceError`."""
+
+    __slots__ = ("expected", "position", "tick")
+
+    def __init__(self, choices: Choices, tick: int) -> None:
+        self.expected = _flatten(choices)
+        self.position = 0
+        self.tick = tick
+
+    def choose(self, labels: Sequence[Label], what: str) -> int:
+        allowed = "; ".join(_describe_label(label) for label in labels)
+        if self.position >= len(self.expected):
+            raise ChoiceError(f"tick {self.tick}: the recorded choices end before {what}",
+                              expected=f"one of: {allowed}")
+        wanted = self.expected[self.position]
+        for k, label in enumerate(labels):
+            if label == wanted:
+                self.position += 1
+                return k
+        raise ChoiceError(f"tick {self.tick}: the recorded choice is not allowed for {what}",
+                          expected=f"one of: {allowed}", found=_describe_label(wanted))
+
+    def finish(self) -> None:
+        if self.position < len(self.expected):
+            extra = ", ".join(_describe_label(label) for label in self.expected[self.position:])
+            raise ChoiceError(f"tick {self.tick}: the recorded choices go on after the step ended",
+                              expected="no further choices", found=extra)
+
+
+# --- expression environments -------------------------------------------------------------------
+
+class _Env:
+    """A carve expression's view of the system: world, typed blackboard entries, enum names,
+    and (for property formulas) the node observables, ``root`` and ``tick``."""
+
+    __slots__ = ("system", "world", "board", "picker", "state")
+
+    def __init__(self, system: System, world: Mapping[str, Value], board: Mapping[str, Value],
+                 picker: Callable[[Sequence[Value]], Value] | None = None, state: SystemState | None = None) -> None:
+        self.system = system
+        self.world = world
+        self.board = board
+        self.picker = picker
+        self.state = state
+
+    def get(self, key: str) -> Value:
+        state = self.state
+        if state is not None:
+            if key == ROOT:
+                return state.observation.root
+            if key == TICK:
+                return state.observation.tick
+        world = self.world
+        if key in world:
+            return world[key]
+        storage = self.system.board_keys.get(key)
+        if storage is not None:
+            return self.board[storage]
+        if key in self.system.enum_members:
+            return key
+        return self.board[self.system.engine.storage_key(key)]
+
+    def set(self, key: str, value: Value, create: bool) -> None:
+        raise ValueError("expressions of contracts and properties cannot assign")
+
+    def enum_value(self, name: str) -> int | None:
+        return self.system.enums.get(name)
+
+
+def _env(env: ExprEnvironment) -> _Env:
+    if not isinstance(env, _Env):
+        raise Fault("this function is only available when carve checks a system")
+    return env
+
+
+def _any_of(env: ExprEnvironment, args: Sequence[Value]) -> Value:
+    picker = _env(env).picker
+    if picker is None:
+        raise Fault("any_of(...) is a choice; it is only allowed in an assigned value")
+    return picker(args)
+
+
+def _observable(name: str) -> Callable[[ExprEnvironment, Sequence[Value]], Value]:
+    def run(env: ExprEnvironment, args: Sequence[Value]) -> Value:
+        e = _env(env)
+        if e.state is None:
+            raise Fault(f"{name}(...) observes the tree; it is only allowed in property formulas")
+        uid = e.system.uid(str(args[0]))
+        return e.system.observable(name, uid, e.state)
+    return run
+
+
+#: The choice function of effects: ``any_of(a, b, ...)`` is one of its arguments.
+ANY_OF = FunctionSpec("any_of", 1, None, common_type, _any_of)
+EFFECT_FUNCTIONS: FunctionRegistry = BUILTIN_FUNCTIONS.with_functions(ANY_OF)
+_FUNCTIONS = EFFECT_FUNCTIONS.with_functions(
+    *(FunctionSpec(spec.name, spec.min_args, spec.max_args, spec.result, _observable(spec.name), symbolic=True)
+      for spec in NODE_OBSERVABLES))
+
+
+def _coerce(domain: Domain, value: Value) -> Value | None:
+    """The domain's value equal to ``value`` (numbers of the right kind), else None."""
+    if domain.kind is Kind.BOOL:
+        if isinstance(value, bool):
+            return value
+        if isinstance(value, (int, float)) and value in (0, 1):
+            return bool(value)
+        if value in ("true", "false"):
+            return value == "true"
+        return None
+    if domain.kind is Kind.ENUM:
+        return value if isinstance(value, str) and value in domain.names else None
+    number: int | None = None
+    if isinstance(value, bool):
+        return None
+    if isinstance(value, int):
+        number = value
+    elif isinstance(value, float) and value.is_integer():
+        number = int(value)
+    elif isinstance(value, str):
+        try:
+            number = int(value.strip())
+        except ValueError:
+            return None
+    if number is None or not domain.min <= number <= domain.max:
+        return None
+    return number
+
+
+def tick_cap_for(properties: Iterable[Property]) -> int:
+    """A tick cap that keeps ``tick`` exact for every comparison with a constant in ``properties``."""
+    cap = 0
+    for prop in properties:
+        exprs = [prop.formula, prop.trigger, prop.response] + [f.formula for f in prop.fairness]
+        for expr in exprs:
+            if expr is not None and _mentions(expr, TICK):
+                cap = max(cap, _largest_literal(expr) + 1)
+    return cap
+
+
+def _mentions(expr: Expr, name: str) -> bool:
+    if isinstance(expr, Name):
+        return expr.key == name
+    return any(_mentions(child, name) for child in children(expr))
+
+
+def _largest_literal(expr: Expr) -> int:
+    own = 0
+    if isinstance(expr, (IntLiteral, FloatLiteral)):
+        own = int(abs(expr.value)) + 1
+    return max([own] + [_largest_literal(child) for child in children(expr)])
+
+
+# --- the system --------------------------------------------------------------------------------
+
+@dataclass
+class _StepOutcome:
+    state: SystemState
+    result: TickResult
+    choices: Choices
+
+
+class System:
+    """A tree with its bound contracts and world, as a finite transition system.
+
+    ``mode`` is how the root is ticked, ``period_ms`` the simulated time between root
+    ticks (timers read it); ``tick_cap`` how far the ``tick`` observable is exact.
+    """
+
+    def __init__(self, tree: Tree, bound: BoundModel, mode: TickMode = TickMode.ONCE, period_ms: int = 100, *,
+                 tick_cap: int = 0) -> None:
+        self.tree = tree
+        self.bound = bound
+        self.mode = mode
+        self.period_ms = period_ms
+        self.tick_cap = tick_cap
+        self.engine = Engine(tree, observe=True)
+        self.functions = _FUNCTIONS
+        self.variables: dict[str, Variable] = {v.name: v for v in bound.world.variables}
+        self.world_names = tuple(sorted(v.name for v in bound.world.variables if not v.blackboard))
+        self.board_keys: dict[str, str] = {v.name: self.engine.storage_key(v.name)
+                                           for v in bound.world.variables if v.blackboard}
+        self.enum_members = frozenset(name for v in bound.world.variables if v.domain.kind is Kind.ENUM
+                                      for name in v.domain.names)
+        self.enums: dict[str, int] = dict(tree.enums) | STATUS_VALUES
+        self.contracts: dict[int, Contract] = dict(bound.contracts)
+        self.external = frozenset(uid for uid in bound.assumed) | frozenset(self.contracts)
+        self._compiled: dict[Expr, Compiled] = {}
+        self._uids: dict[str, int] = {}
+        self._resources = {uid: c.resources for uid, c in self.contracts.items() if c.resources}
+        self._caps = {uid: (c.max_ticks if c.max_ticks is not None else c.min_ticks)
+                      for uid, c in self.contracts.items()}
+        # Timers: deadlines are stored relative to the clock, which then always reads 0.
+        self._timers: list[tuple[int, str]] = []
+        self._relative_time = True
+        for runner in self.engine.timers:
+            if isinstance(runner, (TimeoutRunner, DelayRunner)):
+                self._timers.append((runner.uid, "tuple"))
+            elif isinstance(runner, SleepRunner):
+                self._timers.append((runner.uid, "deadline"))
+            else:  # a timer whose memory carve does not know: keep absolute time
+                self._relative_time = False
+        # Record which nodes are ticked while IDLE (the `started` observable), and let the
+        # exploration see where each pass of a tickOnce starts.
+        self._started: list[int] = []
+        self._pass_hook: Callable[[], None] | None = None
+        #: Set when a tickOnce was found that can re-tick forever (its passes repeat); carve
+        #: explores the ticks that end and leaves the endless ones out.
+        self.endless_ticks = False
+        status = self.engine.machine.status
+        started = self._started
+        root_uid = self.engine.root.uid
+        for node_runner in self.engine.runners:
+            inner = node_runner.execute
+
+            def execute(inner: Callable[[], int] = inner, uid: int = node_runner.uid) -> int:
+                if uid == root_uid and self._pass_hook is not None:
+                    self._pass_hook()
+                if status[uid] == IDLE:
+                    started.append(uid)
+                return inner()
+
+            node_runner.execute = execute
+
+    def with_tick_cap(self, tick_cap: int) -> System:
+        """The same system with ``tick`` exact up to ``tick_cap``."""
+        if tick_cap == self.tick_cap:
+            return self
+        return System(self.tree, self.bound, self.mode, self.period_ms, tick_cap=tick_cap)
+
+    # --- states -------------------------------------------------------------------------------
+
+    def initial_states(self) -> list[SystemState]:
+        """One state per combination of the variables' possible initial values."""
+        variables = list(self.bound.world.variables)
+        for variable in variables:
+            for value in variable.initial:
+                if _coerce(variable.domain, value) is None:
+                    raise CarveError(f"the initial value {describe(value)} of '{variable.name}' is outside its domain "
+                                     f"{variable.domain}", variable.location, expected=f"a value of {variable.domain}")
+            if not variable.initial:
+                raise CarveError(f"'{variable.name}' has no initial value", variable.location)
+        states = []
+        for combination in itertools.product(*(variable.initial for variable in variables)):
+            world: dict[str, Value] = {}
+            entries: dict[str, Value] = {}
+            for variable, value in zip(variables, combination):
+                coerced = cast(Value, _coerce(variable.domain, value))
+                if variable.blackboard:
+                    entries[self.board_keys[variable.name]] = coerced
+                else:
+                    world[variable.name] = coerced
+            tree = self.engine.initial_state(entries)
+            states.append(SystemState(tree, tuple(sorted(world.items())), (), Observation()))
+        return states
+
+    def successors(self, state: SystemState) -> list[tuple[Choices, SystemState]]:
+        """Every step the environment and the leaves' contracts allow from ``state``."""
+        found: list[tuple[Choices, SystemState]] = []
+        stack: list[tuple[int, ...]] = [()]
+        while stack:
+            prefix = stack.pop()
+            explorer = _Explorer(prefix)
+            try:
+                outcome = self._run(state, explorer)
+                found.append((outcome.choices, outcome.state))
+            except _PassesRepeat:
+                self.endless_ticks = True  # a shorter choice sequence reaches the same states
+            taken, sizes = explorer.taken, explorer.sizes
+            # lexicographic order of choice sequences: the deepest branching point on top
+            for i in range(len(prefix), len(sizes)):
+                for alternative in range(sizes[i] - 1, 0, -1):
+                    stack.append(tuple(taken[:i]) + (alternative,))
+        if not found:
+            raise CarveError("the root tick never returns from this state: tickOnce re-ticks the tree forever "
+                             "(BT.CPP would hang)", self.tree.root.location,
+                             expected="a tree whose tickOnce ends (e.g. no Repeat/Retry of -1 cycles over a "
+                                      "synchronous child)")
+        return found
+
+    def step(self, state: SystemState, choices: Choices) -> SystemState:
+        """The state after the step made of ``choices`` (a :class:`ChoiceError` if not allowed)."""
+        return self.step_result(state, choices)[0]
+
+    def step_result(self, state: SystemState, choices: Choices, *,
+                    tick: int | None = None) -> tuple[SystemState, TickResult]:
+        """Like :meth:`step`, with the tick's :class:`TickResult` (leaf events of each pass).
+
+        ``tick`` (the number of the root tick made) only serves error messages.
+        """
+        replayer = _Replayer(choices, tick if tick is not None else state.observation.tick + 1)
+        outcome = self._run(state, replayer)
+        replayer.finish()
+        return outcome.state, outcome.result
+
+    # --- observing ------------------------------------------------------------------------------
+
+    def uid(self, name: str) -> int:
+        """The uid of a node named in a formula (instance name, uid or path)."""
+        uid = self._uids.get(name)
+        if uid is None:
+            uid = resolve_node(self.tree, name)
+            self._uids[name] = uid
+        return uid
+
+    def observable(self, name: str, uid: int, state: SystemState) -> Value:
+        """``status ticked halted running started`` of node ``uid`` in ``state``."""
+        obs = state.observation
+        if name == "status":
+            last = obs.last_status(uid)
+            if last is not None:
+                return last
+            return RUNNING if state.tree.status[uid] == RUNNING else IDLE
+        if name == "ticked":
+            return uid in obs.ticked
+        if name == "halted":
+            return uid in obs.halted
+        if name == "running":
+            return state.tree.status[uid] == RUNNING
+        if name == "started":
+            return uid in obs.started
+        raise KeyError(name)
+
+    def board_values(self, state: SystemState) -> dict[str, Value]:
+        """The typed blackboard entries by variable name (missing when unset)."""
+        values: dict[str, Value] = {}
+        for name, key in self.board_keys.items():
+            value = state.tree.entry(key)
+            if value is not None:
+                values[name] = value
+        return values
+
+    def observe(self, state: SystemState) -> dict[str, Value]:
+        """A flat view: world and typed blackboard values by name; per node uid
+        ``status[uid]`` (a status number) and ``ticked[uid] halted[uid] running[uid]
+        started[uid]``; ``root`` (a status number) and ``tick`` (saturated)."""
+        view: dict[str, Value] = dict(state.world)
+        view.update(self.board_values(state))
+        for node in self.tree.nodes:
+            uid = node.uid
+            for name in ("status", "ticked", "halted", "running", "started"):
+                view[f"{name}[{uid}]"] = self.observable(name, uid, state)
+        view[ROOT] = state.observation.root
+        view[TICK] = state.observation.tick
+        return view
+
+    def value(self, expr: Expr, state: SystemState) -> Value:
+        """The value of a property expression in ``state``."""
+        code = self._compile(expr)
+        env = _Env(self, dict(state.world), dict(state.tree.blackboard), None, state)
+        try:
+            return code(env)
+        except ScriptError as exc:
+            raise CarveError(f"cannot evaluate '{to_source(expr)}': {exc.message}") from None
+        except KeyError as exc:
+            raise CarveError(f"cannot evaluate '{to_source(expr)}': the name {exc} is not a world variable, "
+                             "a typed blackboard entry or a set blackboard entry",
+                             choices=list(self.variables) + [ROOT, TICK]) from None
+
+    def holds(self, expr: Expr, state: SystemState) -> bool:
+        """Whether a property formula holds in ``state``."""
+        value = self.value(expr, state)
+        if value is True or value is False:
+            return value
+        try:
+            return to_bool(value)
+        except Fault as fault:
+            raise CarveError(f"'{to_source(expr)}' is not a condition: {fault}") from None
+
+    def view(self, state: SystemState) -> StateView:
+        """``state`` as a monitor reads it (:class:`carve.check.monitors.View`)."""
+        return StateView(self, state)
+
+    def _compile(self, expr: Expr) -> Compiled:
+        code = self._compiled.get(expr)
+        if code is None:
+            code = compile_expression(expr, functions=self.functions)
+            self._compiled[expr] = code
+        return code
+
+    # --- one step -------------------------------------------------------------------------------
+
+    def _run(self, state: SystemState, decider: _Decider) -> _StepOutcome:
+        world = dict(state.world)
+        tree_state = state.tree
+        environment: list[EnvironmentChoice] = []
+        updates = self.bound.world.updates
+        if updates:
+            board = dict(tree_state.blackboard)
+            for update in updates:
+                env = _Env(self, world, board)
+                what = f"environment update '{update.name}' ({update.location})"
+                enabled = update.when is None or self._truth(update.when, env, what)
+                options = [False] if not enabled else [True] if update.always else [False, True]
+                fired = options[decider.choose([("fire", update.name, f) for f in options], what)]
+                picks: list[Value] = []
+                if fired:
+                    for assignment in update.assignments:
+                        self._assign(assignment, world, board, picks, decider, what)
+                environment.append(EnvironmentChoice(update.name, fired, tuple(picks)))
+            if any(choice.fired for choice in environment):
+                tree_state = TreeState(tree_state.status, tree_state.memory, tuple(sorted(board.items())),
+                                       tree_state.now_ms, tree_state.wake_up, tree_state.ticks)
+        oracle = _Oracle(self, world, dict(state.running), decider)
+        self._started.clear()
+        if isinstance(decider, _Explorer) and self.mode is TickMode.ONCE:
+            self._pass_hook = self._repeat_detector(world, oracle)
+        try:
+            new_tree, result = self.engine.step(tree_state, oracle, self.mode)
+        finally:
+            self._pass_hook = None
+        started = frozenset(self._started)
+        # what the tick did
+        last: dict[int, int] = {}
+        succeeded: set[int] = set()
+        for uid, status in result.returned:
+            last[uid] = status
+            if status == SUCCESS:
+                succeeded.add(uid)
+        statuses = new_tree.status
+        conflicts: list[tuple[str, int, int]] = []
+        if self._resources:
+            holders: dict[str, list[int]] = {}
+            for uid, resources in self._resources.items():
+                if statuses[uid] == RUNNING:
+                    for resource in resources:
+                        holders.setdefault(resource, []).append(uid)
+            for resource in sorted(holders):
+                owners = sorted(holders[resource])
+                conflicts.extend((resource, a, b) for a, b in itertools.combinations(owners, 2))
+        for name, key in self.board_keys.items():
+            value = new_tree.entry(key)
+            variable = self.variables[name]
+            if value is not None and _coerce(variable.domain, value) is None:
+                raise CarveError(f"the tree set the blackboard entry '{name}' to {describe(value)}, outside its "
+                                 f"domain {variable.domain}", variable.location,
+                                 expected=f"a value of {variable.domain} (declared here)")
+        running = tuple(sorted((uid, count) for uid, count in oracle.counts.items()
+                               if count and statuses[uid] == RUNNING))
+        tick = min(state.observation.tick + 1, self.tick_cap + 1)
+        observation = Observation(int(result.status), tuple(sorted(last.items())), frozenset(last),
+                                  frozenset(result.halted), started, frozenset(succeeded), tick,
+                                  tuple(oracle.violations), tuple(conflicts))
+        new_state = SystemState(self._advance(new_tree), tuple(sorted(world.items())), running, observation)
+        return _StepOutcome(new_state, result, Choices(tuple(environment), tuple(oracle.records)))
+
+    def _repeat_detector(self, world: dict[str, Value], oracle: _Oracle) -> Callable[[], None]:
+        """A hook run at the start of every pass of a tickOnce: raises :class:`_PassesRepeat`
+        when a pass starts from the same situation as an earlier pass of the same tick.
+
+        Then the passes in between can repeat forever, and every way of leaving the loop
+        is also open from the earlier pass through a shorter choice sequence, which the
+        exploration visits anyway: the longer one adds no state and is cut off.
+        """
+        machine = self.engine.machine
+        seen: set[Hashable] = set()
+        started = self._started
+
+        def at_pass() -> None:
+            last: dict[int, int] = {}
+            succeeded = set()
+            for uid, status in machine.returned:
+                last[uid] = status
+                if status == SUCCESS:
+                    succeeded.add(uid)
+            key = (tuple(machine.status), tuple(machine.memory), tuple(sorted(machine.blackboard.items())),
+                   machine.wake_up, tuple(sorted(world.items())), tuple(sorted(oracle.counts.items())),
+                   tuple(sorted(last.items())), frozenset(succeeded), frozenset(started), frozenset(machine.halted),
+                   frozenset(oracle.violations))
+            if key in seen:
+                raise _PassesRepeat()
+            seen.add(key)
+
+        return at_pass
+
+    def _advance(self, tree: TreeState) -> TreeState:
+        """The tree state one period later, with the clock normalised to 0 when possible."""
+        later = tree.now_ms + self.period_ms
+        if not self._relative_time:
+            return TreeState(tree.status, tree.memory, tree.blackboard, later, tree.wake_up, 0)
+        if not self._timers:
+            return TreeState(tree.status, tree.memory, tree.blackboard, 0, tree.wake_up, 0)
+        memory = list(tree.memory)
+        for uid, kind in self._timers:
+            data = memory[uid]
+            if kind == "tuple":
+                started, flag, deadline = cast(tuple[bool, bool, "int | None"], data)
+                if deadline is not None:
+                    memory[uid] = (started, flag, max(deadline - later, 0))
+            elif data is not None:
+                memory[uid] = max(cast(int, data) - later, 0)
+        return TreeState(tree.status, tuple(memory), tree.blackboard, 0, tree.wake_up, 0)
+
+    def _truth(self, expr: Expr, env: _Env, what: str, location: SourceLocation | None = None) -> bool:
+        try:
+            value = self._compile(expr)(env)
+            return value if value is True or value is False else to_bool(value)
+        except ScriptError as exc:
+            raise CarveError(f"{what}: cannot evaluate '{to_source(expr)}': {exc.message}", location) from None
+        except Fault as fault:
+            raise CarveError(f"{what}: '{to_source(expr)}' is not a condition: {fault}", location) from None
+        except KeyError as exc:
+            raise CarveError(f"{what}: '{to_source(expr)}' reads {exc}, which is neither a world variable nor a set "
+                             "blackboard entry", location, choices=list(self.variables)) from None
+
+    def _assign(self, assignment: Assignment, world: dict[str, Value], board: dict[str, Value], picks: list[Value],
+                decider: _Decider, what: str) -> None:
+        where = f"{what}, '{assignment.target} := {to_source(assignment.value)}'"
+
+        def pick(options: Sequence[Value]) -> Value:
+            distinct: list[Value] = []
+            for option in options:
+                if _typed(option) not in [_typed(d) for d in distinct]:
+                    distinct.append(option)
+            k = decider.choose([("pick", *_typed(option)) for option in distinct], f"the any_of of {where}")
+            picks.append(distinct[k])
+            return distinct[k]
+
+        variable = self.variables.get(assignment.target)
+        if variable is None:
+            raise CarveError(f"{what} assigns '{assignment.target}', which is not a world variable",
+                             assignment.location, found=assignment.target, choices=list(self.variables))
+        env = _Env(self, world, board, pick)
+        try:
+            value = self._compile(assignment.value)(env)
+        except ScriptError as exc:
+            raise CarveError(f"{where}: {exc.message}", assignment.location) from None
+        except KeyError as exc:
+            raise CarveError(f"{where}: the name {exc} is neither a world variable nor a set blackboard entry",
+                             assignment.location, choices=list(self.variables)) from None
+        coerced = _coerce(variable.domain, value)
+        if coerced is None:
+            raise CarveError(f"{where} gives {describe(value)}, outside the domain {variable.domain} of "
+                             f"'{variable.name}'", assignment.location, expected=f"a value of {variable.domain}",
+                             found=describe(value))
+        if variable.blackboard:
+            board[self.board_keys[variable.name]] = coerced
+        else:
+            world[variable.name] = coerced
+
+
+class StateView:
+    """One state as monitors and fairness conditions read it; formula results are cached."""
+
+    __slots__ = ("system", "state", "_cache")
+
+    def __init__(self, system: System, state: SystemState) -> None:
+        self.system = system
+        self.state = state
+        self._cache: dict[Expr, bool] = {}
+
+    def holds(self, expr: Expr) -> bool:
+        cached = self._cache.get(expr)
+        if cached is None:
+            cached = self.system.holds(expr, self.state)
+            self._cache[expr] = cached
+        return cached
+
+    @property
+    def root(self) -> int:
+        return self.state.observation.root
+
+    @property
+    def precondition_violations(self) -> tuple[int, ...]:
+        return self.state.observation.violations
+
+    @property
+    def resource_conflicts(self) -> tuple[tuple[str, int, int], ...]:
+        return self.state.observation.conflicts
+
+    def ticked(self, uid: int) -> bool:
+        return uid in self.state.observation.ticked
+
+    def succeeded(self, uid: int) -> bool:
+        return uid in self.state.observation.succeeded
+
+
+class _Oracle:
+    """The external leaves of one step: answers as the contracts allow, as the decider says."""
+
+    __slots__ = ("system", "world", "counts", "decider", "records", "violations", "board", "machine_status")
+
+    def __init__(self, system: System, world: dict[str, Value], counts: dict[int, int], decider: _Decider) -> None:
+        self.system = system
+        self.world = world
+        self.counts = counts
+        self.decider = decider
+        self.records: list[LeafChoice] = []
+        self.violations: list[int] = []
+        self.board = system.engine.machine.blackboard
+        self.machine_status = system.engine.machine.status
+
+    def _options(self, uid: int, contract: Contract | None, category: Category, count: int,
+                 env: _Env, what: str) -> list[tuple[str, int | None, Outcome | None]]:
+        if contract is None:
+            if category is Category.CONDITION:
+                return [("S", None, None), ("F", None, None)]
+            return [("S", None, None), ("F", None, None), ("R", None, None)]
+        if contract.kind is LeafKind.CONDITION and contract.returns is not None:
+            holds = self.system._truth(contract.returns, env, what, contract.location)
+            return [("S" if holds else "F", None, None)]
+        if contract.kind is LeafKind.CONDITION and not contract.outcomes:
+            return [("S", None, None), ("F", None, None)]
+        options: list[tuple[str, int | None, Outcome | None]] = []
+        if count >= contract.min_ticks:
+            for index, outcome in enumerate(contract.outcomes):
+                if outcome.when is None or self.system._truth(outcome.when, env, what, outcome.location):
+                    options.append((_LETTER[outcome.status], index, outcome))
+        if contract.can_run and (contract.max_ticks is None or count < contract.max_ticks):
+            options.append(("R", None, None))
+        if not options:  # no outcome possible: the leaf fails (carve verify warns about the gap)
+            options.append(("F", None, None))
+        return options
+
+    def tick(self, context: LeafContext) -> Status:
+        node = context.node
+        uid = node.uid
+        system = self.system
+        contract = system.contracts.get(uid)
+        before = self.machine_status[uid]
+        count = self.counts.get(uid, 0) if before == RUNNING else 0
+        env = _Env(system, self.world, self.board)
+        what = f"leaf {node.name} ({node.location})"
+        if contract is not None:
+            what = f"the contract of {contract.leaf_id} ({contract.location}) for leaf {node.name} ({node.location})"
+            if before == IDLE and contract.requires is not None and \
+                    not system._truth(contract.requires, env, what, contract.location):
+                self.violations.append(uid)
+        options = self._options(uid, contract, node.category, count, env, what)
+        k = self.decider.choose([("leaf", uid, letter, index) for letter, index, _ in options], what)
+        letter, index, outcome = options[k]
+        picks: list[Value] = []
+        if outcome is not None:
+            for assignment in outcome.effects:
+                system._assign(assignment, self.world, self.board, picks, self.decider, what)
+        self.records.append(LeafChoice(uid, letter, index, tuple(picks)))
+        if contract is not None:
+            if letter == "R":
+                self.counts[uid] = min(count + 1, system._caps[uid])
+            else:
+                self.counts.pop(uid, None)
+        return _STATUS_OF_LETTER[letter]
+
+    def halt(self, context: LeafContext) -> None:
+        node = context.node
+        uid = node.uid
+        contract = self.system.contracts.get(uid)
+        what = f"the halt of leaf {node.name} ({node.location})"
+        self.decider.choose([("halt", uid)], what)
+        picks: list[Value] = []
+        if contract is not None:
+            what = f"the halt effects of {contract.leaf_id} ({contract.location}) for leaf {node.name}"
+            for assignment in contract.halt_effects:
+                self.system._assign(assignment, self.world, self.board, picks, self.decider, what)
+        self.records.append(LeafChoice(uid, "H", None, tuple(picks)))
+        self.counts.pop(uid, None)
+

@@ -1,0 +1,51 @@
+"""Verdicts: what an engine concluded about one property.
+
+- ``PROVED``: the property holds on every (fair) path. For a ``reachable`` property it
+  means *reachable*: the result carries a witness trace reaching the formula.
+- ``VIOLATED``: a counterexample exists; the result carries it (a finite trace for a
+  safety property, a lasso for a liveness one). For ``reachable`` it means that no
+  reachable state satisfies the formula (no trace: there is nothing to show).
+- ``HOLDS_UP_TO``: no violation within ``bound`` root ticks, and no proof beyond.
+- ``UNKNOWN``: the engine could not decide (a limit, a timeout, a solver's unknown);
+  ``reason`` says why. An UNKNOWN is never a pass.
+"""
+
+from __future__ import annotations
+
+import builtins
+import enum
+from dataclasses import dataclass
+
+from carve.model.properties import Property
+from carve.runtime.trace import Trace
+
+
+class Verdict(enum.Enum):
+    PROVED = "proved"
+    VIOLATED = "violated"
+    HOLDS_UP_TO = "holds_up_to"
+    UNKNOWN = "unknown"
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """One property's verdict, with the counterexample or witness and the effort spent.
+
+    ``bound`` is the number of root ticks that were checked completely when the result
+    is bounded (HOLDS_UP_TO, or UNKNOWN after a limit); ``states`` the number of
+    distinct system states the engine explored (None when it does not count states).
+    """
+
+    property: Property
+    verdict: Verdict
+    engine: str
+    trace: Trace | None = None
+    bound: int | None = None
+    reason: str = ""
+    seconds: float = 0.0
+    states: int | None = None
+
+    @builtins.property
+    def passed(self) -> bool:
+        """True only for PROVED: bounded results, unknowns and timeouts never pass."""
+        return self.verdict is Verdict.PROVED

@@ -1,0 +1,469 @@
+"""The trace schema: one JSON object per line, shared by counterexamples and recorded runs.
+
+A trace file starts with a header line::
+
+    {"kind": "header", "schema": 1, "tree": "trees/fetch.xml", "main_tree": "Fetch",
+     "mode": "once", "period_ms": 100, "properties": "props.yaml" | null,
+     "property": "no_double_grasp" | null,
+     "verdict": "violated" | null, "loop_start": 4 | null}
+
+then one ``"kind": "tick"`` line per state. The first of them (``tick`` 0) is the state
+before the first root tick (root IDLE, the initial world and blackboard); each further
+line is one root tick::
+
+    {"kind": "tick", "tick": 3, "root": "RUNNING",
+     "passes": [[{"uid": 4, "name": "L1", "outcome": "S", "line": "t.xml:5"}], [...]],
+     "statuses": {"4": "SUCCESS"},                      # stored statuses that changed
+     "world": {"door_open": true}, "blackboard": {"goal": "kitchen"},
+     "environment": [{"update": "door", "fired": true, "picks": []}],
+     "leaves": [{"uid": 4, "outcome": "S", "index": 0, "picks": []}],
+     "monitors": [{"property": "p", "state": "violated", "tick": 3, "node": "L1",
+                   "line": "t.xml:5", "detail": "..."}]}
+
+``passes`` are the leaf events of each pass of the tick (``S F R`` ticked, ``H`` halted
+while RUNNING), as in the conformance traces. ``world`` and ``blackboard`` hold every
+value after the tick. ``environment`` and ``leaves`` are the choices that produced the
+tick (what :mod:`carve.check.replay` feeds back): for every environment update in order
+whether it fired and the values its ``any_of`` picked, and for every external leaf tick
+or halt in order its outcome, the contract outcome taken (its position in the contract's
+``outcomes``, else null) and the ``any_of`` values its effects picked. ``monitors``
+says, per property, whether it is ``satisfied``, ``violated`` or ``pending`` after this
+tick, since which ``tick``, the node (with its XML line) a violation concerns and what
+happened (``detail``).
+
+A lasso (a liveness counterexample) has ``loop_start`` = k: the state after the last
+tick equals the state after tick k, so ticks k+1.. repeat forever.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO, Any, Callable, Iterable, Mapping, Sequence
+
+from carve.errors import CarveError, SourceLocation
+from carve.model.ir import Tree
+from carve.runtime.state import Value
+
+SCHEMA = 1
+MONITOR_STATES = ("satisfied", "violated", "pending")
+OUTCOMES = ("S", "F", "R", "H")
+STATUS_NAMES = ("IDLE", "RUNNING", "SUCCESS", "FAILURE", "SKIPPED")
+
+
+@dataclass(frozen=True, slots=True)
+class EnvironmentChoice:
+    """What one environment update did before a root tick."""
+
+    update: str
+    fired: bool
+    picks: tuple[Value, ...] = ()  # the values its any_of(...) choices took, in order
+
+
+@dataclass(frozen=True, slots=True)
+class LeafChoice:
+    """What one external leaf did: ticked (``S F R``) or halted while RUNNING (``H``)."""
+
+    uid: int
+    outcome: str
+    index: int | None = None  # position of the contract outcome taken, None otherwise
+    picks: tuple[Value, ...] = ()
+
+
+@dataclass(frozen=True, slots=True)
+class TraceEvent:
+    """A leaf event of a pass, with the leaf's XML line (``file:line``)."""
+
+    uid: int
+    name: str
+    outcome: str
+    line: str | None = None
+
+    def __str__(self) -> str:
+        return f"{self.name}:{self.outcome}"
+
+
+@dataclass(frozen=True, slots=True)
+class MonitorRecord:
+    """A property's state after a tick: satisfied, violated or pending since ``tick``."""
+
+    property: str
+    state: str
+    tick: int
+    node: str | None = None
+    line: str | None = None
+    detail: str | None = None  # what happened, e.g. "grasp_left and grasp_right both hold right_arm"
+
+
+@dataclass(frozen=True, slots=True)
+class TraceStep:
+    """One state of a trace: the initial state (tick 0) or the result of a root tick."""
+
+    tick: int
+    root: str = "IDLE"
+    passes: tuple[tuple[TraceEvent, ...], ...] = ()
+    statuses: tuple[tuple[int, str], ...] = ()  # (uid, status) of stored statuses that changed
+    world: tuple[tuple[str, Value], ...] = ()
+    blackboard: tuple[tuple[str, Value], ...] = ()
+    environment: tuple[EnvironmentChoice, ...] = ()
+    leaves: tuple[LeafChoice, ...] = ()
+    monitors: tuple[MonitorRecord, ...] = ()
+
+    @property
+    def events(self) -> tuple[TraceEvent, ...]:
+        return tuple(event for events in self.passes for event in events)
+
+    def value(self, name: str) -> Value | None:
+        for key, value in self.world:
+            if key == name:
+                return value
+        for key, value in self.blackboard:
+            if key == name:
+                return value
+        return None
+
+    def monitor(self, prop: str) -> MonitorRecord | None:
+        for record in self.monitors:
+            if record.property == prop:
+                return record
+        return None
+
+
+@dataclass(frozen=True, slots=True)
+class Trace:
+    """A counterexample, a witness or a recorded run."""
+
+    tree: str
+    main_tree: str
+    mode: str = "once"
+    period_ms: int = 100
+    property: str | None = None
+    verdict: str | None = None
+    loop_start: int | None = None
+    steps: tuple[TraceStep, ...] = field(default=())
+    properties: str | None = None  # the properties file the property comes from
+
+
+# --- writing -------------------------------------------------------------------------------
+
+def _json_value(value: Value) -> Value:
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ValueError(f"the value {value!r} cannot be written to a trace")
+    return value
+
+
+def header_record(trace: Trace) -> dict[str, Any]:
+    return {"kind": "header", "schema": SCHEMA, "tree": trace.tree, "main_tree": trace.main_tree, "mode": trace.mode,
+            "period_ms": trace.period_ms, "properties": trace.properties, "property": trace.property,
+            "verdict": trace.verdict, "loop_start": trace.loop_start}
+
+
+def step_record(step: TraceStep) -> dict[str, Any]:
+    return {
+        "kind": "tick",
+        "tick": step.tick,
+        "root": step.root,
+        "passes": [[{"uid": e.uid, "name": e.name, "outcome": e.outcome, "line": e.line} for e in events]
+                   for events in step.passes],
+        "statuses": {str(uid): status for uid, status in step.statuses},
+        "world": {name: _json_value(value) for name, value in step.world},
+        "blackboard": {name: _json_value(value) for name, value in step.blackboard},
+        "environment": [{"update": c.update, "fired": c.fired, "picks": [_json_value(v) for v in c.picks]}
+                        for c in step.environment],
+        "leaves": [{"uid": c.uid, "outcome": c.outcome, "index": c.index, "picks": [_json_value(v) for v in c.picks]}
+                   for c in step.leaves],
+        "monitors": [{"property": m.property, "state": m.state, "tick": m.tick, "node": m.node, "line": m.line,
+                      "detail": m.detail} for m in step.monitors],
+    }
+
+
+class TraceWriter:
+    """Writes a trace line by line, flushing after every line (a run may stop at any tick)."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = str(path)
+        self._file: IO[str] = open(path, "w", encoding="utf-8")
+
+    def _line(self, record: Mapping[str, Any]) -> None:
+        self._file.write(json.dumps(record, separators=(",", ":"), allow_nan=False) + "\n")
+        self._file.flush()
+
+    def header(self, trace: Trace) -> None:
+        self._line(header_record(trace))
+
+    def step(self, step: TraceStep) -> None:
+        self._line(step_record(step))
+
+    def close(self) -> None:
+        self._file.close()
+
+    def __enter__(self) -> TraceWriter:
+        return self
+
+    def __exit__(self, *_: object) -> None:
+        self.close()
+
+
+def write_jsonl(trace: Trace, path: str | Path) -> None:
+    """Write ``trace`` as JSON lines: the header, then one line per step."""
+    with TraceWriter(path) as writer:
+        writer.header(trace)
+        for step in trace.steps:
+            writer.step(step)
+
+
+# --- reading -------------------------------------------------------------------------------
+
+class TraceFormatError(CarveError):
+    """A trace file that does not follow the schema, at its line."""
+
+
+class _Reader:
+    def __init__(self, path: str, number: int, text: str) -> None:
+        self.path = path
+        self.number = number
+        self.line = text
+
+    def fail(self, message: str, expected: str, found: object = None) -> TraceFormatError:
+        shown = None if found is None else (json.dumps(found) if not isinstance(found, str) else repr(found))
+        if shown is not None and len(shown) > 120:
+            shown = shown[:117] + "..."
+        return TraceFormatError(message, SourceLocation(self.path, self.number), expected=expected, found=shown)
+
+    def field(self, record: Mapping[str, Any], key: str, what: str) -> Any:
+        if key not in record:
+            raise self.fail(f"the {what} has no '{key}'", f"a '{key}' field")
+        return record[key]
+
+    def integer(self, value: Any, what: str, *, optional: bool = False) -> Any:
+        if value is None and optional:
+            return None
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.fail(f"{what} is not an integer", "an integer" + (" or null" if optional else ""), value)
+        return value
+
+    def text(self, value: Any, what: str, *, optional: bool = False, choices: Sequence[str] = ()) -> Any:
+        if value is None and optional:
+            return None
+        if not isinstance(value, str):
+            raise self.fail(f"{what} is not a string", "a string" + (" or null" if optional else ""), value)
+        if choices and value not in choices:
+            raise self.fail(f"{what} is not one of {', '.join(choices)}", " or ".join(choices), value)
+        return value
+
+    def boolean(self, value: Any, what: str) -> bool:
+        if not isinstance(value, bool):
+            raise self.fail(f"{what} is not true or false", "true or false", value)
+        return value
+
+    def value(self, value: Any, what: str) -> Value:
+        if isinstance(value, (bool, int, float, str)):
+            return value
+        raise self.fail(f"{what} is not a value", "a boolean, number or string", value)
+
+    def listing(self, value: Any, what: str) -> list[Any]:
+        if not isinstance(value, list):
+            raise self.fail(f"{what} is not a list", "a JSON list [...]", value)
+        return value
+
+    def mapping(self, value: Any, what: str) -> dict[str, Any]:
+        if not isinstance(value, dict):
+            raise self.fail(f"{what} is not an object", "a JSON object {...}", value)
+        return value
+
+    def records(self, value: Any, what: str, parse: Callable[[dict[str, Any], str], Any]) -> tuple[Any, ...]:
+        return tuple(parse(self.mapping(item, f"{what} {i + 1}"), f"{what} {i + 1}")
+                     for i, item in enumerate(self.listing(value, what)))
+
+    def event(self, item: dict[str, Any], what: str) -> TraceEvent:
+        return TraceEvent(self.integer(self.field(item, "uid", what), f"the uid of {what}"),
+                          self.text(self.field(item, "name", what), f"the name of {what}"),
+                          self.text(self.field(item, "outcome", what), f"the outcome of {what}", choices=OUTCOMES),
+                          self.text(item.get("line"), f"the line of {what}", optional=True))
+
+    def environment(self, item: dict[str, Any], what: str) -> EnvironmentChoice:
+        picks = self.listing(item.get("picks", []), f"the picks of {what}")
+        return EnvironmentChoice(self.text(self.field(item, "update", what), f"the update of {what}"),
+                                 self.boolean(self.field(item, "fired", what), f"'fired' of {what}"),
+                                 tuple(self.value(v, f"a pick of {what}") for v in picks))
+
+    def leaf(self, item: dict[str, Any], what: str) -> LeafChoice:
+        picks = self.listing(item.get("picks", []), f"the picks of {what}")
+        return LeafChoice(self.integer(self.field(item, "uid", what), f"the uid of {what}"),
+                          self.text(self.field(item, "outcome", what), f"the outcome of {what}", choices=OUTCOMES),
+                          self.integer(item.get("index"), f"the index of {what}", optional=True),
+                          tuple(self.value(v, f"a pick of {what}") for v in picks))
+
+    def monitor(self, item: dict[str, Any], what: str) -> MonitorRecord:
+        return MonitorRecord(self.text(self.field(item, "property", what), f"the property of {what}"),
+                             self.text(self.field(item, "state", what), f"the state of {what}",
+                                       choices=MONITOR_STATES),
+                             self.integer(self.field(item, "tick", what), f"the tick of {what}"),
+                             self.text(item.get("node"), f"the node of {what}", optional=True),
+                             self.text(item.get("line"), f"the line of {what}", optional=True),
+                             self.text(item.get("detail"), f"the detail of {what}", optional=True))
+
+    def step(self, record: dict[str, Any]) -> TraceStep:
+        what = "tick line"
+        tick = self.integer(self.field(record, "tick", what), "'tick'")
+        root = self.text(self.field(record, "root", what), "'root'", choices=STATUS_NAMES)
+        passes = tuple(self.records(events, f"pass {i + 1}", self.event)
+                       for i, events in enumerate(self.listing(record.get("passes", []), "'passes'")))
+        statuses = []
+        for key, status in self.mapping(record.get("statuses", {}), "'statuses'").items():
+            if not key.isdigit():
+                raise self.fail("a key of 'statuses' is not a node uid", "a uid in decimal, e.g. \"4\"", key)
+            statuses.append((int(key), self.text(status, f"the status of node {key}", choices=STATUS_NAMES)))
+        world = tuple((k, self.value(v, f"world value '{k}'"))
+                      for k, v in self.mapping(record.get("world", {}), "'world'").items())
+        board = tuple((k, self.value(v, f"blackboard value '{k}'"))
+                      for k, v in self.mapping(record.get("blackboard", {}), "'blackboard'").items())
+        return TraceStep(tick, root, passes, tuple(statuses), world, board,
+                         self.records(record.get("environment", []), "environment choice", self.environment),
+                         self.records(record.get("leaves", []), "leaf choice", self.leaf),
+                         self.records(record.get("monitors", []), "monitor record", self.monitor))
+
+
+def read_jsonl(path: str | Path) -> Trace:
+    """Read a trace written by :func:`write_jsonl` (or by a run); errors name file:line."""
+    name = str(path)
+    try:
+        lines = Path(path).read_text(encoding="utf-8").splitlines()
+    except OSError as exc:
+        raise TraceFormatError(f"cannot read the trace: {exc.strerror or exc}", SourceLocation(name)) from None
+    header: dict[str, Any] | None = None
+    steps: list[TraceStep] = []
+    for number, line in enumerate(lines, start=1):
+        if not line.strip():
+            continue
+        reader = _Reader(name, number, line)
+        try:
+            record = json.loads(line)
+        except json.JSONDecodeError as exc:
+            raise TraceFormatError(f"the line is not JSON: {exc.msg} at column {exc.colno}",
+                                   SourceLocation(name, number, exc.colno), expected="one JSON object per line",
+                                   source_line=line[:200]) from None
+        record = reader.mapping(record, "the line")
+        kind = record.get("kind")
+        if header is None:
+            if kind != "header":
+                raise reader.fail("the trace does not start with its header", '{"kind": "header", ...}', kind)
+            schema = record.get("schema")
+            if schema != SCHEMA:
+                raise reader.fail("unsupported trace schema", f"schema {SCHEMA}", schema)
+            header = {
+                "tree": reader.text(reader.field(record, "tree", "header"), "'tree'"),
+                "main_tree": reader.text(reader.field(record, "main_tree", "header"), "'main_tree'"),
+                "mode": reader.text(reader.field(record, "mode", "header"), "'mode'", choices=("once", "exactly")),
+                "period_ms": reader.integer(reader.field(record, "period_ms", "header"), "'period_ms'"),
+                "properties": reader.text(record.get("properties"), "'properties'", optional=True),
+                "property": reader.text(record.get("property"), "'property'", optional=True),
+                "verdict": reader.text(record.get("verdict"), "'verdict'", optional=True),
+                "loop_start": reader.integer(record.get("loop_start"), "'loop_start'", optional=True),
+            }
+            continue
+        if kind != "tick":
+            raise reader.fail("unknown line kind", '"kind": "tick"', kind)
+        step = reader.step(record)
+        expected_tick = steps[-1].tick + 1 if steps else step.tick
+        if step.tick != expected_tick:
+            raise reader.fail("the ticks are not consecutive", f"tick {expected_tick}", step.tick)
+        steps.append(step)
+    if header is None:
+        raise TraceFormatError("the trace is empty", SourceLocation(name, 1),
+                               expected='a header line {"kind": "header"}')
+    loop = header["loop_start"]
+    if loop is not None and steps and not steps[0].tick <= loop < steps[-1].tick:
+        raise TraceFormatError("'loop_start' is not a tick of the trace before its last", SourceLocation(name, 1),
+                               expected=f"a tick from {steps[0].tick} to {steps[-1].tick - 1}", found=str(loop))
+    return Trace(header["tree"], header["main_tree"], header["mode"], header["period_ms"], header["property"],
+                 header["verdict"], loop, tuple(steps), header["properties"])
+
+
+# --- showing -------------------------------------------------------------------------------
+
+def _show(value: Value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return value
+    return repr(value)
+
+
+def _changes(before: Iterable[tuple[str, Value]], after: Iterable[tuple[str, Value]]) -> list[str]:
+    old = dict(before)
+    shown = []
+    for name, value in after:
+        if name not in old:
+            shown.append(f"{name}={_show(value)}")
+        elif old[name] != value or type(old[name]) is not type(value):
+            shown.append(f"{name}={_show(value)} (was {_show(old[name])})")
+    for name in old:
+        if name not in dict(after):
+            shown.append(f"{name} unset")
+    return shown
+
+
+def format_step(step: TraceStep) -> str:
+    """``3 RUNNING L1:S / L2:R``: as in the conformance traces."""
+    tokens = [str(step.tick), step.root]
+    for index, events in enumerate(step.passes):
+        if index:
+            tokens.append("/")
+        tokens.extend(str(event) for event in events)
+    return " ".join(tokens)
+
+
+def render_text(trace: Trace, tree: Tree | None = None) -> str:
+    """The trace for a terminal: per tick the leaf events, changed values, XML lines."""
+    mode = "tickOnce" if trace.mode == "once" else "tickExactlyOnce"
+    head = f"trace of {trace.tree} (tree {trace.main_tree}, {mode}, every {trace.period_ms} ms)"
+    if trace.property is not None:
+        head += f"; property {trace.property}"
+    if trace.verdict is not None:
+        head += f": {trace.verdict}"
+    lines = [head]
+    previous: TraceStep | None = None
+    for step in trace.steps:
+        if previous is None:
+            lines.append(f"{step.tick:>4} initial state")
+            values = [f"{n}={_show(v)}" for n, v in step.world] + [f"{n}={_show(v)}" for n, v in step.blackboard]
+            if values:
+                lines.append("       values: " + ", ".join(values))
+        else:
+            lines.append("{:>4} {}".format(step.tick, format_step(step)[len(str(step.tick)) + 1:]))
+            world = _changes(previous.world, step.world)
+            if world:
+                lines.append("       world: " + ", ".join(world))
+            board = _changes(previous.blackboard, step.blackboard)
+            if board:
+                lines.append("       blackboard: " + ", ".join(board))
+            fired = [c.update + (f" {list(c.picks)}" if c.picks else "") for c in step.environment if c.fired]
+            if fired:
+                lines.append("       environment: " + ", ".join(fired))
+            seen: set[int] = set()
+            for event in step.events:
+                if event.uid in seen:
+                    continue
+                seen.add(event.uid)
+                where = event.line
+                path = ""
+                if tree is not None and 1 <= event.uid <= len(tree.nodes):
+                    node = tree.node(event.uid)
+                    where = where or str(node.location)
+                    path = f" {node.path}"
+                lines.append(f"       {event.name}{path}" + (f" at {where}" if where else ""))
+        for record in step.monitors:
+            old = previous.monitor(record.property) if previous is not None else None
+            if record.state == "violated" and (old is None or old.state != "violated"):
+                about = f": {record.detail}" if record.detail else f" by {record.node}" if record.node else ""
+                at = f" ({record.line})" if record.line else ""
+                lines.append(f"       !! {record.property} violated at tick {record.tick}{about}{at}")
+        if trace.loop_start is not None and step.tick == trace.loop_start:
+            lines.append("     -- loop starts here: the ticks below repeat forever --")
+        previous = step
+    if trace.loop_start is not None:
+        lines.append(f"     -- back to the state after tick {trace.loop_start} --")
+    return "\n".join(lines)
