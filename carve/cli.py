@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from typing import Sequence
 
@@ -113,6 +114,17 @@ def _skills(args: argparse.Namespace) -> int:
     return serve(args.rest)
 
 
+def _run(args: argparse.Namespace) -> int:
+    from carve.runtime.run import RunOptions, run_command
+
+    return run_command(RunOptions(
+        args.tree, properties=args.properties, no_properties=args.no_properties, blackboard=args.blackboard,
+        skills=args.skills, skills_config=args.skills_config, realtime=args.realtime, period_ms=args.period_ms,
+        exactly=args.exactly, max_ticks=args.max_ticks or None, trace_out=args.trace_out,
+        on_violation=args.on_violation, tick_bound_ms=args.tick_bound_ms, halt_bound_ms=args.halt_bound_ms,
+        timeout_s=args.timeout, quiet=args.quiet))
+
+
 def _show(args: argparse.Namespace) -> int:
     from carve.model.outline import outline
     from carve.model.xml_loader import load_tree
@@ -140,7 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
     verify = commands.add_parser("verify", help="prove or refute the properties of a tree with its contracts")
     verify.add_argument("tree", help="BehaviorTree.CPP XML file")
     verify.add_argument("properties", help="properties YAML file (it names the contracts it uses)")
-    verify.add_argument("--engine", default="auto", choices=("auto", "explicit", "bmc", "kind", "pdr"),
+    verify.add_argument("--engine", default="auto", choices=("auto", "explicit"),
                         help="model-checking engine (default: auto)")
     verify.add_argument("--timeout", type=float, default=30.0, help="time limit per property in [s] (default 30)")
     verify.add_argument("--mode", default="once", choices=("once", "exactly"), help="BT.CPP tick mode")
@@ -163,6 +175,35 @@ def build_parser() -> argparse.ArgumentParser:
     skills.add_argument("rest", nargs=argparse.REMAINDER, help="CONFIG (see carve/skills/serve.py)")
     skills.set_defaults(run=_skills)
 
+    run = commands.add_parser("run", help="run a tree against its skills, monitoring its contracts and properties",
+                              description="Run a tree against its skills (seed skills on a kinematic robot by "
+                                          "default) while runtime monitors check its contracts and properties. "
+                                          "Exit code 0: the tree succeeded and no monitor was violated; 1: "
+                                          "otherwise; 2: bad input.")
+    run.add_argument("tree", help="BehaviorTree.CPP XML file")
+    run.add_argument("--properties", help="properties YAML file (default: properties/<tree stem>.yaml if it exists)")
+    run.add_argument("--no-properties", action="store_true", help="monitor no contracts nor properties")
+    run.add_argument("--blackboard", help="blackboard .ini (default: the skills configuration's, else <tree>.ini)")
+    run.add_argument("--skills", default="local", choices=("local", "remote"),
+                     help="skills in this process (default) or as Thrift servers, one process each")
+    run.add_argument("--skills-config", help="carve skills serve configuration (default: <tree>.skills.yaml next to "
+                                              "the tree, else the seed skills)")
+    run.add_argument("--realtime", action="store_true", help="tick on the wall clock instead of simulated time")
+    run.add_argument("--period-ms", type=int, default=100, help="time between root ticks in [ms] (default 100)")
+    run.add_argument("--exactly", action="store_true", help="tickExactlyOnce instead of tickOnce")
+    run.add_argument("--max-ticks", type=int, default=1000, help="stop (halting the tree) after N ticks "
+                                                                 "(default 1000; 0: no limit)")
+    run.add_argument("--trace-out", help="run trace, JSON lines (default: <tree stem>.run.jsonl)")
+    run.add_argument("--on-violation", default="log", choices=("log", "halt", "fail"),
+                     help="on a violated monitor: log it and go on (default), halt the tree, or fail the run")
+    run.add_argument("--tick-bound-ms", type=float, help="how long a skill may take to answer a tick in [ms] "
+                                                         "(default: the period)")
+    run.add_argument("--halt-bound-ms", type=float, default=500.0,
+                     help="how long a skill may take to acknowledge a halt in [ms] (default 500)")
+    run.add_argument("--timeout", type=float, default=0.5, help="remote skills: time limit of every call in [s]")
+    run.add_argument("--quiet", action="store_true", help="no line per tick, only violations and the summary")
+    run.set_defaults(run=_run)
+
     show = commands.add_parser("show", help="print a tree as an outline with uids and lines")
     show.add_argument("tree")
     show.set_defaults(run=_show)
@@ -178,6 +219,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except KeyboardInterrupt:
         return 130
+    except BrokenPipeError:  # the reader went away (carve ... | head): not an error of ours
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":

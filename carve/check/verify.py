@@ -16,8 +16,4 @@ from carve.runtime.machine import TickMode
 def verify(tree: Tree, bound: BoundModel, props: Sequence[Property], *, engine: str = "auto",
            timeout_s: float = 30.0, mode: TickMode = TickMode.ONCE, period_ms: int = 100) -> list[CheckResult]:
     """One result per property, in order; ``timeout_s`` [s] applies to each property."""
-    if engine == "explicit":
-        return check_all(System(tree, bound, mode, period_ms), props, timeout_s=timeout_s)
-    from carve.check.portfolio import check_properties
-
-    return check_properties(tree, bound, props, engine=engine, timeout_s=timeout_s, mode=mode, period_ms=period_ms)
+    return check_all(System(tree, bound, mode, period_ms), props, timeout_s=timeout_s)
