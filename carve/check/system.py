@@ -50,6 +50,8 @@ one thread at a time.
 
 from __future__ import annotations
 
+import functools
+
 import itertools
 from dataclasses import dataclass, field
 from typing import Callable, Hashable, Iterable, Mapping, Sequence, cast
@@ -103,6 +105,19 @@ class Observation:
     violations: tuple[int, ...] = ()  # leaves started while their `requires` was false
     conflicts: tuple[tuple[str, int, int], ...] = ()  # (resource, uid_a < uid_b) held by two RUNNING leaves
 
+    _hash: int = field(default=0, init=False, repr=False, compare=False)  # cached: states are hashed often
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_hash", hash((self.root, self.returned, self.ticked, self.halted, self.started,
+                                                 self.succeeded, self.tick, self.violations, self.conflicts)))
+
+    def __hash__(self) -> int:
+        return self._hash
+
+    def __reduce__(self) -> tuple[type[Observation], tuple[object, ...]]:
+        return (Observation, (self.root, self.returned, self.ticked, self.halted, self.started, self.succeeded,
+                              self.tick, self.violations, self.conflicts))
+
     def last_status(self, uid: int) -> int | None:
         for node, status in self.returned:
             if node == uid:
@@ -118,6 +133,17 @@ class SystemState:
     world: tuple[tuple[str, Value], ...]  # world variables (not blackboard ones), sorted by name
     running: tuple[tuple[int, int], ...]  # (contract leaf uid, consecutive RUNNING answers), nonzero only
     observation: Observation = field(default_factory=Observation)
+
+    _hash: int = field(default=0, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_hash", hash((self.tree, self.world, self.running, self.observation)))
+
+    def __hash__(self) -> int:
+        return self._hash
+
+    def __reduce__(self) -> tuple[type[SystemState], tuple[object, ...]]:
+        return (SystemState, (self.tree, self.world, self.running, self.observation))
 
     def value(self, name: str) -> Value | None:
         for key, value in self.world:
@@ -683,6 +709,15 @@ class System:
                 memory[uid] = max(cast(int, data) - later, 0)
         return TreeState(tree.status, tuple(memory), tree.blackboard, 0, tree.wake_up, 0)
 
+    @functools.cache
+    def leaf_description(self, uid: int) -> str:
+        """How error messages name a leaf and its contract (built once per leaf)."""
+        node = self.tree.node(uid)
+        contract = self.contracts.get(uid)
+        if contract is None:
+            return f"leaf {node.name} ({node.location})"
+        return f"the contract of {contract.leaf_id} ({contract.location}) for leaf {node.name} ({node.location})"
+
     def _truth(self, expr: Expr, env: _Env, what: str, location: SourceLocation | None = None) -> bool:
         try:
             value = self._compile(expr)(env)
@@ -812,9 +847,8 @@ class _Oracle:
         before = self.machine_status[uid]
         count = self.counts.get(uid, 0) if before == RUNNING else 0
         env = _Env(system, self.world, self.board)
-        what = f"leaf {node.name} ({node.location})"
+        what = system.leaf_description(uid)
         if contract is not None:
-            what = f"the contract of {contract.leaf_id} ({contract.location}) for leaf {node.name} ({node.location})"
             if before == IDLE and contract.requires is not None and \
                     not system._truth(contract.requires, env, what, contract.location):
                 self.violations.append(uid)

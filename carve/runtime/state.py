@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Hashable, Mapping
 
 Value = bool | int | float | str
@@ -26,6 +26,19 @@ class TreeState:
     now_ms: int = 0
     wake_up: bool = False
     ticks: int = 0
+    # Model checkers hash states millions of times; tuples do not cache their hash.
+    _hash: int = field(default=0, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_hash", hash((self.status, self.memory, self.blackboard, self.now_ms,
+                                                 self.wake_up, self.ticks)))
+
+    def __hash__(self) -> int:
+        return self._hash
+
+    def __reduce__(self) -> tuple[type[TreeState], tuple[object, ...]]:
+        # The cached hash is per process (string hashing is salted): rebuild on unpickle.
+        return (TreeState, (self.status, self.memory, self.blackboard, self.now_ms, self.wake_up, self.ticks))
 
     def entry(self, key: str) -> Value | None:
         for name, value in self.blackboard:
