@@ -4,7 +4,7 @@ It builds the reachable state graph of a :class:`~carve.check.system.System` wit
 networkx (nodes: :class:`SystemState`, edges labelled with the :class:`Choices` of the
 step), expanding states on demand so that several properties share one graph
 (:func:`check_all`). Each property runs in product with its monitor
-(:mod:`carve.check.monitors`):
+(:mod:`carve.runtime.property_monitors`):
 
 - **safety** (``invariant never precedence resource_exclusion preconditions``, and
   ``response``/``termination`` with ``within``): breadth-first search for a state where
@@ -39,7 +39,7 @@ from typing import Callable, Hashable, Iterable, Sequence
 
 import networkx as nx  # type: ignore[import-untyped, unused-ignore]
 
-from carve.check.monitors import Monitor, MonitorStatus, monitor_for
+from carve.runtime.property_monitors import Monitor, MonitorStatus, monitor_for
 from carve.check.replay import make_trace, violation_detail
 from carve.check.system import Choices, StateView, System, SystemState, tick_cap_for
 from carve.check.verdict import CheckResult, Verdict

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from typing import Mapping, Sequence
 
 from carve.errors import CarveError
-from carve.check.monitors import Monitor, MonitorStatus, monitor_for
+from carve.runtime.property_monitors import Monitor, MonitorStatus, monitor_for
 from carve.check.system import Choices, System, SystemState, tick_cap_for
 from carve.model.expr import to_source
 from carve.model.ir import Tree

@@ -586,7 +586,7 @@ class System:
             raise CarveError(f"'{to_source(expr)}' is not a condition: {fault}") from None
 
     def view(self, state: SystemState) -> StateView:
-        """``state`` as a monitor reads it (:class:`carve.check.monitors.View`)."""
+        """``state`` as a monitor reads it (:class:`carve.runtime.property_monitors.View`)."""
         return StateView(self, state)
 
     def _compile(self, expr: Expr) -> Compiled:

@@ -13,7 +13,7 @@ from hypothesis import HealthCheck, given, reject, settings
 from hypothesis import strategies as st
 
 from carve.check.explicit import ExplicitGraph, check_all, check_explicit
-from carve.check.monitors import monitor_for
+from carve.runtime.property_monitors import monitor_for
 from carve.check.replay import replay
 from carve.check.system import System, SystemState
 from carve.check.verdict import Verdict

@@ -1,0 +1,184 @@
+"""Does the executor hold its period with many remote leaves? 50 leaves at 100 Hz, on the wall clock.
+
+A Parallel of ``--leaves`` skill leaves (each RUNNING forever, so every root tick ticks
+all of them) spread over ``--servers`` tick-server processes on 127.0.0.1, ticked by the
+executor every ``--period-ms`` [ms] for ``--seconds`` [s] on the wall clock, with the
+runtime monitors of ``carve run`` (shadow replay, tick propagation; ``--no-monitors``
+without). Printed:
+
+- missed ticks (a tick that started a period or more late);
+- the tick time, median and p99 [ms]: the root tick (engine step and every leaf's Thrift
+  round trip) plus the monitors;
+- the same leaf calls made with bare thriftpy2 (``request_tick`` on thriftpy2's own
+  server, a handler answering BT_RUNNING, back to back), and carve's overhead as the
+  ratio of the two medians (goal < 2x).
+
+    python benchmarks/executor_period.py [--seconds 60] [--leaves 50] [--period-ms 10]
+"""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing
+import os
+import socket
+import statistics
+import time
+from multiprocessing.queues import Queue
+from typing import Any
+
+from thriftpy2.rpc import make_client, make_server
+
+from carve.model.xml_loader import load_tree_string
+from carve.runtime.clock import WallClock
+from carve.runtime.executor import Executor, TickObserver, TickRecord
+from carve.runtime.machine import LeafEvent
+from carve.runtime.monitoring.facts import RecordingLeaves
+from carve.runtime.monitoring.run_monitor import MonitorSettings, RunMonitor
+from carve.runtime.status import Status
+from carve.skills.client import RemoteLeaves
+from carve.skills.interface import BT_RUNNING, Action, thrift
+from carve.skills.registry import StaticRegistry
+from carve.skills.tick_server import Params, TickServer
+from carve.skills.transport import Address, ThriftServer
+
+
+class KeepRunning(TickServer):
+    def on_tick(self, action: Action, params: Params) -> Status:
+        return Status.RUNNING
+
+
+class _BareHandler:
+    def request_tick(self, target: Any, params: dict[str, str]) -> int:
+        return BT_RUNNING
+
+
+def _free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return int(probe.getsockname()[1])
+
+
+def _carve_server(port: int, ready: Queue[int]) -> None:
+    server = ThriftServer(thrift.BT_request, KeepRunning(), port=port)
+    ready.put(port)
+    server.serve_forever()
+
+
+def _bare_server(port: int, ready: Queue[int]) -> None:
+    server = make_server(thrift.BT_request, _BareHandler(), "127.0.0.1", port, client_timeout=0)
+    ready.put(port)
+    server.serve()
+
+
+def tree_xml(leaves: int, servers: int) -> str:
+    body = "".join(f'<Work name="leaf{i}" serverPort="/bench{i % servers}"/>' for i in range(leaves))
+    return (f'<root BTCPP_format="4"><BehaviorTree ID="Bench"><Parallel success_count="-1" failure_count="1">'
+            f'{body}</Parallel></BehaviorTree></root>')
+
+
+class Timed:
+    """Wraps the run's monitor: every tick's time [s] is the root tick's plus the monitor's."""
+
+    def __init__(self, inner: TickObserver | None) -> None:
+        self.inner = inner
+        self.tick_s: list[float] = []
+        self.missed = 0
+
+    def on_tick(self, record: TickRecord) -> None:
+        start = time.perf_counter()
+        if self.inner is not None:
+            self.inner.on_tick(record)
+        self.tick_s.append(record.wall_s + time.perf_counter() - start)
+        self.missed += record.missed
+
+    def on_halt(self, tick: int, events: tuple[LeafEvent, ...]) -> None:
+        if self.inner is not None:
+            self.inner.on_halt(tick, events)
+
+
+def _stats_ms(samples: list[float]) -> tuple[float, float, float]:
+    ordered = sorted(samples)
+    return (statistics.median(ordered) * 1000, ordered[min(len(ordered) - 1, int(0.99 * len(ordered)))] * 1000,
+            ordered[-1] * 1000)
+
+
+def bare_rounds(ports: list[int], leaves: int, rounds: int) -> list[float]:
+    """[s] per round of ``leaves`` bare thriftpy2 request_tick calls, back to back."""
+    clients = [make_client(thrift.BT_request, "127.0.0.1", port, timeout=2000) for port in ports]
+    actions = [thrift.ActionID("", "", i + 1) for i in range(leaves)]
+    params = {"_node_id": "Work"}
+    times = []
+    for _ in range(rounds):
+        start = time.perf_counter()
+        for i, action in enumerate(actions):
+            clients[i % len(clients)].request_tick(action, params)
+        times.append(time.perf_counter() - start)
+    for client in clients:
+        client.close()
+    return times
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=60.0, help="how long the executor runs [s] (default 60)")
+    parser.add_argument("--leaves", type=int, default=50, help="remote leaves in the tree (default 50)")
+    parser.add_argument("--servers", type=int, default=5, help="tick-server processes (default 5)")
+    parser.add_argument("--period-ms", type=int, default=10, help="the executor's period [ms] (default 10: 100 Hz)")
+    parser.add_argument("--bare-rounds", type=int, default=1000, help="rounds of bare calls measured (default 1000)")
+    parser.add_argument("--no-monitors", action="store_true", help="run the executor without the runtime monitors")
+    args = parser.parse_args()
+
+    context = multiprocessing.get_context("spawn")
+    ready: Queue[int] = context.Queue()
+    carve_ports = [_free_port() for _ in range(args.servers)]
+    bare_ports = [_free_port() for _ in range(args.servers)]
+    processes = [context.Process(target=_carve_server, args=(port, ready), daemon=True) for port in carve_ports]
+    processes += [context.Process(target=_bare_server, args=(port, ready), daemon=True) for port in bare_ports]
+    for process in processes:
+        process.start()
+    for _ in processes:
+        ready.get(timeout=30)
+    time.sleep(0.3)  # thriftpy2's server listens just after it reports
+    try:
+        tree = load_tree_string(tree_xml(args.leaves, args.servers), "bench.xml")
+        registry = StaticRegistry({f"/bench{i}": Address("127.0.0.1", port) for i, port in enumerate(carve_ports)})
+        leaves = RemoteLeaves(registry, blackboard=None, timeout_s=1.0)
+        recording = RecordingLeaves(leaves)
+        monitor = None if args.no_monitors else RunMonitor(
+            tree, None, (), recording, leaves, None,
+            MonitorSettings(args.period_ms, wall_clock=True, tick_bound_s=args.period_ms / 1000),
+            servers=sorted(registry.names()))
+        timed = Timed(monitor)
+        ticks = int(args.seconds * 1000 / args.period_ms)
+        bare_before = bare_rounds(bare_ports, args.leaves, args.bare_rounds // 2)
+        if monitor is not None:
+            monitor.start()
+        executor = Executor(tree, recording if monitor is not None else leaves, args.period_ms, clock=WallClock(),
+                            observers=[timed], max_ticks=ticks)
+        summary = executor.run()
+        bare_after = bare_rounds(bare_ports, args.leaves, args.bare_rounds - args.bare_rounds // 2)
+        faults = len(leaves.faults)
+        violated = [v.name for v in monitor.board.violated()] if monitor is not None else []
+    finally:
+        for process in processes:
+            process.kill()
+
+    median, p99, worst = _stats_ms(timed.tick_s)
+    bare_median, bare_p99, _ = _stats_ms(bare_before + bare_after)
+    what = "root tick + monitors" if monitor is not None else "root tick, no monitors"
+    print(f"{args.leaves} remote leaves on {args.servers} server processes (127.0.0.1), every {args.period_ms} ms "
+          f"({1000 / args.period_ms:.0f} Hz) for {args.seconds:g} s; load average {os.getloadavg()[0]:.1f} on "
+          f"{os.cpu_count()} CPUs")
+    print(f"executor: {summary.ticks} ticks in {summary.wall_s:.1f} s, missed ticks: {timed.missed}, "
+          f"faults: {faults}, violated monitors: {', '.join(violated) or 'none'}")
+    print(f"tick time ({what}): median {median:.2f} ms, p99 {p99:.2f} ms, max {worst:.2f} ms "
+          f"({median / args.period_ms * 100:.0f}% of the period at the median)")
+    print(f"bare thriftpy2, {args.leaves} request_tick calls back to back: median {bare_median:.2f} ms, "
+          f"p99 {bare_p99:.2f} ms")
+    ratio = median / bare_median
+    print(f"carve's overhead: {ratio:.2f}x the bare calls (goal < 2x: {'met' if ratio < 2 else 'NOT met'})")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,329 @@
+"""``carve run TREE``: the tree against its skills, with the contracts and properties monitored live.
+
+On embedded defaults nothing is started by hand: ``carve run trees/fetch_bottle.xml``
+
+1. loads the tree, its blackboard file (``--blackboard``, else the one the skills
+   configuration names, else ``<tree>.ini`` next to the tree), its properties
+   (``--properties``, else ``properties/<tree stem>.yaml`` when it exists, in the
+   current directory or beside the tree's directory) with their contracts, and its skills
+   configuration (``--skills-config``, else ``<tree>.skills.yaml`` next to the tree, else
+   the seed skills, ``carve/skills/seed/skills.yaml``);
+2. makes the kinematic robot of the blackboard's world and starts the skills on it:
+   in-process (``--skills local``, the default) or one process per server over Thrift
+   (``--skills remote``; the robot stays here, behind a robot service);
+3. ticks the tree every ``--period-ms`` [ms] on simulated time in lock-step with the
+   robot (``--realtime``: on the wall clock), with every runtime monitor
+   (:mod:`carve.runtime.monitoring`) after every tick;
+4. writes the run's trace (JSON lines, the schema of counterexamples, flushed every tick)
+   to ``--trace-out`` (default ``<tree stem>.run.jsonl``) and ends with a summary.
+
+``--on-violation`` says what a violated monitor does: ``log`` (report it and go on),
+``halt`` (stop: the executor halts the tree, every running skill is told to stop and its
+acknowledgement awaited, bounded), ``fail`` (the same, and the run is reported as failed
+at once, with the violation as the error). Ctrl-C halts the tree the same way (after the
+tick under way; with ``--skills remote`` a Ctrl-C typed at the terminal also reaches the
+servers, which stop at once: the halts then fail, as faults; ``kill -INT`` of carve's
+process alone lets them acknowledge).
+
+Exit code: 0 when the tree returned SUCCESS and no monitor was violated; 1 otherwise
+(the tree failed or was stopped, or a monitor was violated, whatever ``--on-violation``
+says); 2 for bad input (a file that does not load, a leaf whose server is unknown...).
+The same command gives the same trace, local or remote, unless a wall-clock bound
+(``--tick-bound-ms``, ``--halt-bound-ms``, ``--realtime``) is broken.
+"""
+
+from __future__ import annotations
+
+import importlib.resources
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, Callable, Sequence
+
+from carve.errors import CarveError
+from carve.model.contracts import BoundModel
+from carve.model.ir import Tree
+from carve.model.properties import Property
+from carve.model.xml_loader import load_tree
+from carve.runtime.clock import Clock, SimulatedClock, WallClock
+from carve.runtime.executor import Executor, RunSummary, TickObserver
+from carve.runtime.machine import TickMode
+from carve.runtime.monitoring.facts import RecordingLeaves
+from carve.runtime.monitoring.propagation import tree_servers
+from carve.runtime.monitoring.run_monitor import MonitorSettings, RunMonitor
+from carve.runtime.monitoring.verdicts import PENDING, VIOLATED, Violation
+from carve.runtime.monitoring.world import WorldObserver
+from carve.runtime.skill_setup import LocalSkills, RemoteSkills, blackboard_spec, uses_robot, with_blackboard
+from carve.runtime.trace import Trace, TraceStep, TraceWriter, format_step
+from carve.skills.blackboard import load_ini
+from carve.skills.serve import ServeConfig, load_config
+
+POLICIES = ("log", "halt", "fail")
+DEFAULT_MAX_TICKS = 1000
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """What ``carve run`` was asked (see the module's docstring; times in the names' units)."""
+
+    tree: str
+    properties: str | None = None
+    no_properties: bool = False
+    blackboard: str | None = None
+    skills: str = "local"
+    skills_config: str | None = None
+    realtime: bool = False
+    period_ms: int = 100
+    exactly: bool = False
+    max_ticks: int | None = DEFAULT_MAX_TICKS  # None: until the tree finishes
+    trace_out: str | None = None
+    on_violation: str = "log"
+    tick_bound_ms: float | None = None  # default: the period
+    halt_bound_ms: float = 500.0
+    timeout_s: float = 0.5  # every remote call
+    quiet: bool = False  # no line per tick
+
+
+@dataclass
+class RunResult:
+    summary: RunSummary
+    exit_code: int
+    trace_path: str
+    steps: list[TraceStep]  # the last 10 000 steps (the trace file has them all)
+    violations: list[Violation]
+    failed: str = ""  # with --on-violation fail: the violation that failed the run
+
+
+def _seed_config() -> Path:
+    return Path(str(importlib.resources.files("carve.skills.seed").joinpath("skills.yaml")))
+
+
+def find_inputs(options: RunOptions) -> tuple[Path | None, Path]:
+    """(properties file, skills configuration), defaults resolved."""
+    tree = Path(options.tree)
+    stem = tree.stem
+    properties: Path | None = None
+    if options.properties is not None:
+        properties = Path(options.properties)
+    elif not options.no_properties:
+        for candidate in (Path("properties") / f"{stem}.yaml", tree.parent.parent / "properties" / f"{stem}.yaml"):
+            if candidate.is_file():
+                properties = candidate
+                break
+    config = Path(options.skills_config) if options.skills_config else tree.with_name(f"{stem}.skills.yaml")
+    if not options.skills_config and not config.is_file():
+        config = _seed_config()
+    return properties, config
+
+
+class Run:
+    """One ``carve run``: ``prepare()`` (inputs), ``with run:`` (skills up), ``execute()``.
+
+    ``observers`` are told about every tick too (after the monitors); ``setup`` runs once
+    the skills are up, before the first tick (tests use both to inject faults).
+    """
+
+    def __init__(self, options: RunOptions, out: IO[str] | None = None, err: IO[str] | None = None) -> None:
+        if options.skills not in ("local", "remote"):
+            raise CarveError(f"unknown --skills '{options.skills}'", choices=("local", "remote"))
+        if options.on_violation not in POLICIES:
+            raise CarveError(f"unknown --on-violation '{options.on_violation}'", choices=POLICIES)
+        if options.period_ms <= 0:
+            raise CarveError("--period-ms must be positive", found=str(options.period_ms))
+        if options.max_ticks is not None and options.max_ticks < 0:
+            raise CarveError("--max-ticks must be positive (0: no limit)", found=str(options.max_ticks))
+        self.options = options
+        self.out = out or sys.stdout
+        self.err = err or sys.stderr
+        self.observers: list[TickObserver] = []
+        self.setup: Callable[[Run], None] | None = None
+        self.skills: LocalSkills | RemoteSkills | None = None
+        self.executor: Executor | None = None
+        self.monitor: RunMonitor | None = None
+        self._failed = ""
+
+    # -- inputs -----------------------------------------------------------------------------
+
+    def prepare(self) -> None:
+        """Loads every input; a CarveError (exit code 2) at the first problem."""
+        from carve.model.properties_yaml import load_for_tree
+        from carve.skills.seed.kinematic import KinematicRobot
+        from carve.skills.seed.world import seed_world
+
+        options = self.options
+        self.tree: Tree = load_tree(options.tree)
+        properties, config_path = find_inputs(options)
+        board = Path(options.blackboard) if options.blackboard else None
+        self.properties_path = properties
+        self.bound: BoundModel | None = None
+        self.property_list: Sequence[Property] = ()
+        if properties is not None:
+            self.bound, props = load_for_tree(properties, self.tree)
+            self.property_list = props.properties
+        config: ServeConfig = load_config(config_path)
+        spec = blackboard_spec(config)
+        if board is None and spec is not None and "ini" in spec.args:
+            board = Path(spec.args["ini"])
+        if board is None and Path(options.tree).with_suffix(".ini").is_file():
+            board = Path(options.tree).with_suffix(".ini")
+        self.blackboard_path = board
+        self.config = with_blackboard(config, board.resolve() if board is not None else None)
+        self.contents = load_ini(board) if board is not None else {}
+        self.robot: KinematicRobot | None = None
+        if uses_robot(self.config):
+            if board is None:
+                raise CarveError(f"no blackboard file for {options.tree}: the kinematic robot's world (places, "
+                                 "objects, parameters) is read from it",
+                                 expected=f"--blackboard FILE.ini, or {Path(options.tree).with_suffix('.ini')}")
+            self.robot = KinematicRobot(seed_world(self.contents, str(board)))
+        self.trace_path = options.trace_out or f"{Path(options.tree).stem}.run.jsonl"
+
+    # -- skills -------------------------------------------------------------------------------
+
+    def __enter__(self) -> Run:
+        options = self.options
+        if options.skills == "local":
+            self.skills = LocalSkills(self.config, self.robot)
+        else:
+            self.skills = RemoteSkills(self.config, self.robot, timeout_s=options.timeout_s)
+        try:
+            self.skills.leaves.check(self.tree)
+        except BaseException:
+            self.skills.close()
+            raise
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self.skills is not None:
+            self.skills.close()
+
+    # -- the run ------------------------------------------------------------------------------
+
+    def _observer(self) -> WorldObserver | None:
+        from carve.skills.seed.observers import SeedObserver, boolean_flags
+
+        if self.robot is None:
+            return None
+        assert self.skills is not None
+        return SeedObserver(self.robot, self.robot.world, self.skills.blackboard(), boolean_flags(self.contents))
+
+    def execute(self) -> RunResult:
+        """Runs the tree (the skills must be up: ``with run:``) and prints the summary."""
+        assert self.skills is not None, "start the skills first: with run: run.execute()"
+        options = self.options
+        mode = TickMode.EXACTLY if options.exactly else TickMode.ONCE
+        tick_bound_ms = options.tick_bound_ms if options.tick_bound_ms is not None else options.period_ms
+        settings = MonitorSettings(options.period_ms, mode, options.realtime, tick_bound_ms / 1000,
+                                   options.halt_bound_ms / 1000)
+        leaves = self.skills.leaves
+        recording = RecordingLeaves(leaves)
+        writer = TraceWriter(self.trace_path)
+        writer.header(Trace(self.tree.files[0] if self.tree.files else options.tree, self.tree.main_tree_id,
+                            mode.value, options.period_ms,
+                            properties=str(self.properties_path) if self.properties_path else None))
+        servers = tree_servers(self.tree, leaves.blackboard)
+
+        def on_step(step: TraceStep) -> None:
+            writer.step(step)
+            if not options.quiet:
+                print(_tick_line(step), file=self.out, flush=True)
+
+        self.monitor = monitor = RunMonitor(self.tree, self.bound, self.property_list, recording, leaves,
+                                            self._observer(), settings, servers=servers, on_step=on_step,
+                                            on_violation=self._on_violation)
+        clock: Clock = WallClock() if options.realtime else SimulatedClock()
+        robot = self.robot
+
+        def advance(dt_s: float) -> None:
+            if robot is not None:
+                robot.advance(dt_s)
+            monitor.before_tick()
+
+        self.executor = Executor(self.tree, recording, options.period_ms, mode, clock, [monitor, *self.observers],
+                                 options.max_ticks, advance)
+        try:
+            if self.setup is not None:
+                self.setup(self)
+            monitor.start()
+            unobserved = monitor.unobserved()
+            if unobserved:
+                print(f"note: no observer reports {', '.join(unobserved)}: the monitors cannot read "
+                      f"{'it' if len(unobserved) == 1 else 'them'}", file=self.err)
+            summary = self.executor.run()
+        finally:
+            writer.close()
+        violations = list(monitor.board.events)
+        succeeded = summary.outcome == "SUCCESS" and not monitor.board.violated()
+        result = RunResult(summary, 0 if succeeded else 1, self.trace_path, list(monitor.steps), violations,
+                           self._failed)
+        self._print_summary(result)
+        return result
+
+    def _on_violation(self, events: list[Violation]) -> None:
+        for event in events:
+            print(f"       !! {event}", file=self.out, flush=True)
+        policy = self.options.on_violation
+        if policy == "log":
+            return
+        if policy == "fail" and not self._failed:
+            self._failed = str(events[0])
+            print(f"error: the run failed: {events[0]}", file=self.err, flush=True)
+        if self.executor is not None:
+            self.executor.request_stop(f"--on-violation {policy}: {events[0].monitor} violated at tick "
+                                       f"{events[0].tick}")
+
+    def _print_summary(self, result: RunResult) -> None:
+        assert self.monitor is not None
+        out, summary = self.out, result.summary
+        verdicts = list(self.monitor.board.verdicts.values())
+        counts = {state: sum(v.state == state for v in verdicts) for state in ("satisfied", PENDING, VIOLATED)}
+        reason = f" ({summary.reason})" if summary.reason and summary.outcome == "STOPPED" else ""
+        print(f"\n{summary.outcome}{reason} after {summary.ticks} ticks: {summary.simulated_s:.1f} s "
+              f"{'on the wall clock' if self.options.realtime else 'simulated'}, {summary.wall_s:.3f} s wall time, "
+              f"{summary.missed_ticks} missed ticks", file=out)
+        print(f"monitors: {counts['satisfied']} satisfied, {counts[VIOLATED]} violated, {counts[PENDING]} pending",
+              file=out)
+        liveness = {p.name for p in self.monitor.properties.liveness()} if self.monitor.properties else set()
+        for verdict in verdicts:
+            detail = ""
+            if verdict.state == VIOLATED:
+                more = f" (+{verdict.violations - 1} more)" if verdict.violations > 1 else ""
+                at = f" ({verdict.line})" if verdict.line else ""
+                detail = f" at tick {verdict.since}: {verdict.detail}{at}{more}"
+            elif verdict.state == PENDING:
+                detail = f" ({verdict.detail} when the run ended)" if verdict.name in liveness else \
+                    f" since tick {verdict.since}" + (f": {verdict.detail}" if verdict.detail else "")
+            print(f"  {verdict.state:<9} {verdict.name}{detail}", file=out)
+        stats = [s for s in self.monitor.propagation.stats.values() if s.latencies_s or s.faults]
+        if stats:
+            print("tick propagation (sent -> answered):", file=out)
+            for s in stats:
+                print(f"  {s.summary()}", file=out)
+        where = f" ({self.options.skills} skills"
+        where += f", properties {self.properties_path})" if self.properties_path else ", no properties)"
+        print(f"trace: {result.trace_path}{where}", file=out)
+        print(f"exit code {result.exit_code}: " + ("the tree succeeded and no monitor was violated"
+                                                   if result.exit_code == 0 else
+                                                   "the tree did not succeed or a monitor was violated"), file=out,
+              flush=True)
+
+
+def _tick_line(step: TraceStep) -> str:
+    if step.tick == 0:
+        return "   0 initial state: " + ", ".join(f"{name}={_show(value)}" for name, value in step.world)
+    text = format_step(step)
+    return f"{step.tick:>4} {text[len(str(step.tick)) + 1:]}" + (" (halt)" if step.root == "IDLE" else "")
+
+
+def _show(value: object) -> str:
+    return ("true" if value else "false") if isinstance(value, bool) else str(value)
+
+
+def run_command(options: RunOptions, out: IO[str] | None = None, err: IO[str] | None = None) -> int:
+    """``carve run``: the exit code (CarveError propagates: exit code 2)."""
+    run = Run(options, out, err)
+    run.prepare()
+    with run:
+        return run.execute().exit_code
+
+
