@@ -46,6 +46,8 @@ def _lint(args: argparse.Namespace) -> int:
 
 def _verify(args: argparse.Namespace) -> int:
     from carve.check import reports
+    from carve.check.lints import lint
+    from carve.check.system import System
     from carve.check.verify import verify
     from carve.model.properties_yaml import load_for_tree
     from carve.model.xml_loader import load_tree
@@ -67,8 +69,11 @@ def _verify(args: argparse.Namespace) -> int:
                          choices=[p.name for p in props.properties])
     mode = TickMode(args.mode)
     results = verify(tree, bound, selected, engine=args.engine, timeout_s=args.timeout, mode=mode)
+    warnings = lint(tree, bound, System(tree, bound, mode))
+    for warning in warnings:
+        print(warning, file=sys.stderr)
     if args.format == "sarif":
-        text = reports.to_sarif_text(results)
+        text = reports.to_sarif_text(results, warnings)
     elif args.format == "junit":
         text = reports.to_junit(results, tree, args.tree)
     else:

@@ -13,6 +13,7 @@ from typing import Any, Sequence
 from xml.sax.saxutils import escape, quoteattr
 
 from carve import __version__
+from carve.check.lints import Lint
 from carve.check.verdict import CheckResult, Verdict
 from carve.errors import SourceLocation
 from carve.model.ir import Tree
@@ -93,10 +94,12 @@ def _code_flow(trace: Trace) -> dict[str, Any]:
     return {"threadFlows": [{"locations": locations}]}
 
 
-def to_sarif(results: Sequence[CheckResult]) -> dict[str, Any]:
+def to_sarif(results: Sequence[CheckResult], lints: Sequence[Lint] = ()) -> dict[str, Any]:
     rules = [{"id": r.property.name,
               "shortDescription": {"text": r.property.description or r.property.name},
               "properties": {"kind": r.property.kind.value}} for r in results]
+    lint_rules = sorted({item.rule for item in lints})
+    rules += [{"id": f"lint/{rule}", "shortDescription": {"text": f"carve lint: {rule}"}} for rule in lint_rules]
     entries = []
     for index, result in enumerate(results):
         level, kind = {Verdict.VIOLATED: ("error", "fail"), Verdict.PROVED: ("none", "pass"),
@@ -110,6 +113,10 @@ def to_sarif(results: Sequence[CheckResult]) -> dict[str, Any]:
         if result.trace is not None and result.trace.steps:
             entry["codeFlows"] = [_code_flow(result.trace)]
         entries.append(entry)
+    for item in lints:
+        entries.append({"ruleId": f"lint/{item.rule}", "ruleIndex": len(results) + lint_rules.index(item.rule),
+                        "level": "warning", "kind": "review", "message": {"text": item.message},
+                        "locations": [_artifact(item.location)]})
     driver = {"name": "carve", "version": __version__, "informationUri": "https://github.com/carve-bt/carve",
               "rules": rules}
     return {"$schema": _SARIF_SCHEMA, "version": "2.1.0", "runs": [{"tool": {"driver": driver}, "results": entries}]}
@@ -145,5 +152,5 @@ def to_junit(results: Sequence[CheckResult], tree: Tree, suite: str) -> str:
     return "\n".join(out) + "\n"
 
 
-def to_sarif_text(results: Sequence[CheckResult]) -> str:
-    return json.dumps(to_sarif(results), indent=2) + "\n"
+def to_sarif_text(results: Sequence[CheckResult], lints: Sequence[Lint] = ()) -> str:
+    return json.dumps(to_sarif(results, lints), indent=2) + "\n"

@@ -410,8 +410,8 @@ def resolve_path(text: str, including_file: str | None, node: YNode | None = Non
 
 def load_contracts(*paths: str | os.PathLike[str]) -> ContractSet:
     """Read contracts files (as if one file included them all, in order)."""
-    if not paths:
-        raise TypeError("load_contracts needs at least one file")
+    if not paths:  # a properties file may use no contracts: every leaf is then assumed
+        return ContractSet(World(()), (), ())
     reader = _Reader()
     for path in paths:
         reader.read(Path(path), None)

@@ -1,0 +1,114 @@
+"""Lints that fall out of the model: problems worth a look even when every property holds.
+
+- ``never-ticked``: a node no reachable run ever ticks (explored with the explicit
+  engine, so only for models it can enumerate); under a Fallback this means the earlier
+  children always succeed, so the later ones are dead.
+- ``no-contract``: a leaf without a contract (carve assumed "anything may happen").
+- ``read-never-written``: a blackboard entry the tree reads that nothing in the tree
+  writes: no script, output port, SetBlackboard or contract effect (only its declared
+  initial value sets it — often a forgotten writer, or an input that belongs in a port).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from carve.check.explicit import ExplicitGraph, LimitReached
+from carve.check.system import System
+from carve.errors import SourceLocation
+from carve.model.contracts import BoundModel
+from carve.model.expr import parse_script
+from carve.model.ir import Node, PortKind, Tree
+
+_FALLBACKS = ("Fallback", "ReactiveFallback", "AsyncFallback", "FallbackStar")
+_SCRIPT_PORTS = {"Script": "code", "ScriptCondition": "code", "Precondition": "if"}
+
+
+@dataclass(frozen=True, slots=True)
+class Lint:
+    rule: str  # never-ticked | no-contract | read-never-written
+    message: str
+    location: SourceLocation
+
+    def __str__(self) -> str:
+        return f"{self.location}: warning: {self.message} [{self.rule}]"
+
+
+def lint(tree: Tree, bound: BoundModel, system: System | None = None, max_states: int = 20_000) -> list[Lint]:
+    """Every lint of the tree; reachability lints only when the model has <= max_states."""
+    found = [Lint("no-contract", f"leaf {tree.node(uid).name} ({tree.node(uid).id}) has no contract: "
+                                 "anything may happen", tree.node(uid).location) for uid in bound.assumed]
+    found += _unwritten_entries(tree, bound)
+    if system is not None:
+        found += _never_ticked(tree, system, max_states)
+    return found
+
+
+def _never_ticked(tree: Tree, system: System, max_states: int) -> list[Lint]:
+    graph = ExplicitGraph(system, max_states)
+    ticked: set[int] = set()
+    todo = list(graph.initial)
+    seen = set(todo)
+    try:
+        while todo:
+            state = todo.pop()
+            ticked |= state.observation.ticked
+            for after in graph.successors(state):
+                if after not in seen:
+                    seen.add(after)
+                    todo.append(after)
+    except LimitReached:
+        return []  # too big to tell: no guesses
+    lints = []
+    for node in tree.nodes:
+        parent = _parent(tree, node)
+        if node.uid in ticked or (parent is not None and parent.uid not in ticked):
+            continue  # report only the topmost node of a dead part
+        if parent is not None and parent.id in _FALLBACKS:
+            message = (f"{node.name} is never ticked: the earlier children of {parent.name} always succeed, "
+                       "so this child is dead")
+        else:
+            message = f"{node.name} is never ticked in any reachable run"
+        lints.append(Lint("never-ticked", message, node.location))
+    return lints
+
+
+def _parent(tree: Tree, node: Node) -> Node | None:
+    for candidate in tree.nodes:
+        if any(child is node for child in candidate.children):
+            return candidate
+    return None
+
+
+def _unwritten_entries(tree: Tree, bound: BoundModel) -> list[Lint]:
+    written: set[str] = set()
+    enums = {name for v in bound.world.variables for name in v.domain.names} | {v.name for v in bound.world.variables
+                                                                                 if not v.blackboard}
+    for _, contract in bound.contracts:
+        for outcome in contract.outcomes:
+            written |= {effect.target for effect in outcome.effects}
+        written |= {effect.target for effect in contract.halt_effects}
+    reads: dict[str, Node] = {}
+    for node in tree.nodes:
+        programs = [script.program for script in node.scripts]
+        code = node.port(_SCRIPT_PORTS.get(node.id, ""))
+        if code is not None and code.kind is PortKind.LITERAL:
+            programs.append(parse_script(code.text, node.location))
+        for program in programs:
+            written |= program.writes
+            for key in program.reads - enums:
+                reads.setdefault(key, node)
+        model = tree.model(node.id)
+        directions = {p.name: p.direction for p in model.ports} if model else {}
+        for port in node.ports:
+            if port.kind not in (PortKind.ENTRY, PortKind.ROOT_ENTRY) or port.key is None:
+                continue
+            direction = directions.get(port.name, "output" if node.id == "SetBlackboard" and
+                                       port.name == "output_key" else "input")
+            if direction in ("output", "inout") or (node.id == "SetBlackboard" and port.name == "output_key"):
+                written.add(port.key)
+            if direction in ("input", "inout") and node.subtree is None:
+                reads.setdefault(port.key, node)
+    return [Lint("read-never-written", f"{node.name} reads the entry '{key}', which nothing in the tree writes",
+                 node.location) for key, node in sorted(reads.items()) if key.lstrip("@") not in written
+            and key not in written]

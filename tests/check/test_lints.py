@@ -1,0 +1,54 @@
+"""Lints that fall out of the model: dead nodes, leaves without contracts, unwritten entries."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from carve.check.lints import lint
+from carve.check.system import System
+from carve.model.properties_yaml import load_for_tree
+from carve.model.xml_loader import load_tree
+
+CONTRACTS = """world:
+  ready: {type: bool, initial: true}
+blackboard:
+  battery: {type: int, min: 0, max: 100, initial: 50}
+contracts:
+  IsReady:
+    kind: condition
+    returns: ready
+  Work:
+    kind: action
+    running: false
+    outcomes: [SUCCESS]
+"""
+
+
+def _lints(tmp_path: Path, body: str) -> list[str]:
+    (tmp_path / "t.xml").write_text(f'<root BTCPP_format="4"><BehaviorTree ID="M">\n{body}\n</BehaviorTree></root>')
+    (tmp_path / "c.yaml").write_text(CONTRACTS)
+    (tmp_path / "p.yaml").write_text("contracts: [c.yaml]\nproperties: []\n")
+    tree = load_tree(tmp_path / "t.xml")
+    bound, _ = load_for_tree(tmp_path / "p.yaml", tree)
+    return [str(item) for item in lint(tree, bound, System(tree, bound))]
+
+
+def test_a_fallback_child_after_one_that_always_succeeds_is_reported_dead(tmp_path: Path) -> None:
+    found = _lints(tmp_path, '<Fallback name="f"><IsReady name="ready"/><Work name="backup"/></Fallback>')
+    assert any("backup is never ticked: the earlier children of f always succeed" in text and ":2:" in text
+               for text in found)
+
+
+def test_a_leaf_without_a_contract_is_reported(tmp_path: Path) -> None:
+    found = _lints(tmp_path, '<Sequence><Work name="w"/><Dance name="dance"/></Sequence>')
+    assert any("leaf dance (Dance) has no contract" in text for text in found)
+
+
+def test_an_entry_read_but_never_written_is_reported(tmp_path: Path) -> None:
+    found = _lints(tmp_path, '<Sequence><ScriptCondition code="battery &gt; 0"/><Work name="w"/></Sequence>')
+    assert any("reads the entry 'battery', which nothing in the tree writes" in text for text in found)
+
+
+def test_a_tree_without_problems_has_no_lints(tmp_path: Path) -> None:
+    assert _lints(tmp_path, '<Sequence><Script code="n := 1"/><ScriptCondition code="n == 1"/>'
+                            '<Work name="w"/></Sequence>') == []

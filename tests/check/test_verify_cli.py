@@ -1,0 +1,66 @@
+"""`carve verify` as a CI gate: exit codes, SARIF 2.1.0, JUnit, replayable traces."""
+
+from __future__ import annotations
+
+import json
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+
+from carve.cli import main
+
+ROOT = Path(__file__).parent.parent.parent
+UNSAFE = [str(ROOT / "trees/unsafe/parallel_same_arm.xml"), str(ROOT / "trees/unsafe/parallel_same_arm.yaml")]
+SAFE = [str(ROOT / "trees/fetch_bottle.xml"), str(ROOT / "properties/fetch_bottle.yaml")]
+
+
+def test_verify_exits_0_when_every_property_is_proved(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["verify", *SAFE]) == 0
+    assert "PROVED     mission_can_succeed" in capsys.readouterr().out
+
+
+def test_verify_exits_1_and_sarif_locates_the_violation_on_the_xml_line(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["verify", *UNSAFE, "--format", "sarif"]) == 1
+    sarif = json.loads(capsys.readouterr().out)
+    assert sarif["version"] == "2.1.0"
+    results = {r["ruleId"]: r for r in sarif["runs"][0]["results"]}
+    violated = results["resource_exclusion"]
+    assert violated["level"] == "error" and violated["kind"] == "fail"
+    region = violated["locations"][0]["physicalLocation"]
+    assert region["artifactLocation"]["uri"].endswith("parallel_same_arm.xml") and region["region"]["startLine"] == 11
+    steps = violated["codeFlows"][0]["threadFlows"][0]["locations"]
+    assert any("grasp_b:R" in step["location"]["message"]["text"] for step in steps)
+    assert results["contract_preconditions"]["kind"] == "pass"
+
+
+def test_junit_has_one_test_case_per_property_and_fails_the_violated_ones(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["verify", *UNSAFE, "--format", "junit"]) == 1
+    suite = ET.fromstring(capsys.readouterr().out).find("testsuite")
+    assert suite is not None
+    cases = {case.get("name"): case for case in suite.iter("testcase")}
+    assert set(cases) == {"resource_exclusion", "one_grasp_at_a_time", "contract_preconditions"}
+    assert cases["resource_exclusion"].find("failure") is not None
+    assert cases["contract_preconditions"].find("failure") is None and suite.get("failures") == "2"
+
+
+def test_the_counterexample_written_by_verify_replays(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    trace = tmp_path / "cex.jsonl"
+    assert main(["verify", *UNSAFE, "--property", "resource_exclusion", "--trace-out", str(trace)]) == 1
+    capsys.readouterr()
+    assert main(["replay", str(trace)]) == 0
+    assert "'resource_exclusion' is violated at tick 3" in capsys.readouterr().out
+
+
+def test_an_unknown_property_name_is_bad_input_with_the_choices(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["verify", *UNSAFE, "--property", "resource_exclusions"]) == 2
+    assert "did you mean 'resource_exclusion'?" in capsys.readouterr().err
+
+
+def test_strict_refuses_leaves_without_contracts(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    tree = tmp_path / "t.xml"
+    tree.write_text('<root BTCPP_format="4"><BehaviorTree ID="M"><Dance/></BehaviorTree></root>')
+    props = tmp_path / "p.yaml"
+    props.write_text("contracts: []\nproperties: []\n")
+    assert main(["verify", str(tree), str(props), "--strict"]) == 2
+    assert "--strict" in capsys.readouterr().err
