@@ -1,0 +1,156 @@
+"""PDR: Z3's Spacer on constrained Horn clauses of the transition system.
+
+    Inv(v)  <-  init(v) ∧ dom(v)
+    Inv(v') <-  Inv(v) ∧ ¬fault(v) ∧ T(v, i, v')
+    Err     <-  Inv(v) ∧ (goal(v) ∨ fault(v))
+
+``Err`` not derivable (UNSAT) means Spacer found an inductive invariant; it is *not*
+trusted: the interpretation of ``Inv`` is checked by fresh plain solvers (initiation,
+consecution, safety) before a proof is reported, and a failed check is an UNKNOWN with
+the reason. ``Err`` derivable (SAT) comes with a derivation, from which the states of
+the counterexample are read; the caller replays them on the concrete system before
+reporting a violation. Spacer's inlining transformations are off (see
+:mod:`carve.check.solver`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import z3  # type: ignore[import-untyped]
+
+from carve.check.bmc import End, Outcome, Path, StateValues, decode_values
+from carve.check.kinduction import houdini
+from carve.check.solver import Answer, Deadline, is_valid, new_fixedpoint, query
+from carve.translate.ts import TransitionSystem
+
+
+@dataclass
+class Proof:
+    """An inductive invariant of the TS (over its canonical current constants), checked."""
+
+    invariant: z3.BoolRef
+    lemmas: int
+
+
+def _sort(kind: str) -> z3.SortRef:
+    return z3.BoolSort() if kind == "bool" else z3.IntSort()
+
+
+def pdr(ts: TransitionSystem, *, deadline: Deadline | None = None, target: bool = False,
+        lemmas: Sequence[z3.BoolRef] | None = None) -> tuple[Outcome, Proof | None]:
+    """Spacer on the TS: a checked proof, a counterexample path, or UNKNOWN.
+
+    ``lemmas`` (default: the Houdini-filtered structural candidates) are proven
+    invariants that restrict the transition rule."""
+    if lemmas is None:
+        lemmas = houdini(ts, ts.candidates, deadline)
+    strengthening = z3.And(*lemmas) if lemmas else z3.BoolVal(True)
+    fp = new_fixedpoint(deadline)
+    sorts = [_sort(var.kind) for var in ts.state]
+    inv = z3.Function("Inv", *sorts, z3.BoolSort())
+    err = z3.Bool("Err")
+    fp.register_relation(inv)
+    fp.register_relation(err.decl())
+    cur, nxt, inp = ts.current(), ts.primed(), ts.input_consts()
+    fp.declare_var(*cur.values(), *nxt.values(), *inp.values())
+    now = [cur[var.name] for var in ts.state]
+    after = [nxt[var.name] for var in ts.state]
+    goal = ts.target_formula if target else ts.bad_formula
+    assert goal is not None
+    fault = z3.Or(ts.error_formula, ts.overflow_formula)
+    fp.rule(inv(*now), z3.And(ts.init_formula, ts.domain(cur)))
+    fp.rule(inv(*after), z3.And(inv(*now), strengthening, z3.Not(fault), ts.trans_formula))
+    fp.rule(err, z3.And(inv(*now), z3.Or(goal, fault)))
+    result = query(fp, err, deadline)
+    if result.answer is Answer.UNKNOWN:
+        return Outcome(Answer.UNKNOWN, None, 0, f"Spacer: {result.reason}"), None
+    if result.answer is Answer.SAT:
+        try:
+            states = _derivation(fp.get_answer(), ts)
+        except (z3.Z3Exception, ValueError) as exc:
+            return Outcome(Answer.UNKNOWN, None, 0, f"Spacer found a counterexample that could not be read: {exc}"), None
+        if not states:
+            return Outcome(Answer.UNKNOWN, None, 0, "Spacer's counterexample has no states"), None
+        last = decode_values(ts, states[-1])
+        del last
+        end = _classify(ts, states[-1])
+        path = Path(states, [], end, None, "", [decode_values(ts, s) for s in states])
+        return Outcome(Answer.SAT, path, len(states) - 1), None
+    # UNSAT: an invariant. Check it independently before trusting it.
+    body = fp.get_cover_delta(-1, inv)
+    invariant = z3.And(z3.substitute_vars(body, *now), strengthening)
+    checked, why = check_invariant(ts, invariant, deadline, target)
+    if not checked:
+        return Outcome(Answer.UNKNOWN, None, 0, f"Spacer's invariant did not check: {why}"), None
+    count = len(body.children()) if z3.is_and(body) else 1
+    return Outcome(Answer.UNSAT, None, 0, f"inductive invariant of {count} lemma(s), checked", complete=True), \
+        Proof(invariant, count)
+
+
+def check_invariant(ts: TransitionSystem, invariant: z3.ExprRef, deadline: Deadline | None,
+                    target: bool = False) -> tuple[bool, str]:
+    """Initiation, consecution and safety of ``invariant`` ∧ dom, each by a fresh solver."""
+    cur, nxt, inp = ts.current(), ts.primed(), ts.input_consts()
+    goal = ts.target_formula if target else ts.bad_formula
+    assert goal is not None
+    j = z3.And(invariant, ts.domain(cur))
+    j_next = z3.substitute(j, *[(cur[v.name], nxt[v.name]) for v in ts.state])
+    fault = z3.Or(ts.error_formula, ts.overflow_formula)
+    del inp
+    for name, formula in (("initiation", z3.Implies(ts.init_formula, j)),
+                          ("safety", z3.Implies(j, z3.Not(z3.Or(goal, fault)))),
+                          ("consecution", z3.Implies(z3.And(j, ts.trans_formula), j_next))):
+        result = is_valid(formula, deadline)
+        if not result.unsat:
+            return False, f"{name} {'fails' if result.sat else 'is unknown (' + result.reason + ')'}"
+    return True, ""
+
+
+def _classify(ts: TransitionSystem, state: StateValues) -> End:
+    if state.get("err"):
+        return End.ERROR
+    if state.get("ovf"):
+        return End.OVERFLOW
+    return End.BAD
+
+
+def _derivation(answer: z3.ExprRef, ts: TransitionSystem) -> list[StateValues]:
+    """The ground ``Inv`` facts of Spacer's derivation, from the initial state on."""
+    names = [var.name for var in ts.state]
+    kinds = [var.kind for var in ts.state]
+    chain: list[StateValues] = []
+    node = answer
+    # the derivation is a chain of hyper-resolutions; walk down to the initial fact
+    facts: list[z3.ExprRef] = []
+    stack = [node]
+    visited: set[int] = set()
+    while stack:
+        term = stack.pop()
+        if term.get_id() in visited:
+            continue
+        visited.add(term.get_id())
+        if z3.is_app(term) and term.decl().name() == "hyper-res":
+            conclusion = term.arg(term.num_args() - 1)
+            if z3.is_app(conclusion) and conclusion.decl().name() == "Inv":
+                facts.append(conclusion)
+            stack.extend(term.arg(i) for i in range(term.num_args() - 1))
+        elif z3.is_app(term):
+            stack.extend(term.children())
+    for fact in reversed(facts):
+        values: StateValues = {}
+        for k, arg in enumerate(fact.children()):
+            if kinds[k] == "bool":
+                if not (z3.is_true(arg) or z3.is_false(arg)):
+                    raise ValueError(f"a non-ground fact {fact}")
+                values[names[k]] = bool(z3.is_true(arg))
+            else:
+                if not z3.is_int_value(arg):
+                    raise ValueError(f"a non-ground fact {fact}")
+                values[names[k]] = int(arg.as_long())
+        chain.append(values)
+    return chain
+
+
+__all__ = ["pdr", "Proof", "check_invariant"]

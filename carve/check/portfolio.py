@@ -1,0 +1,307 @@
+"""``check(tree, bound, prop, engine=...)``: one property decided by the chosen engine.
+
+Engines: ``explicit`` (:mod:`carve.check.explicit`, the reference), ``bmc`` (bounded
+search for the shortest counterexample; a lasso for liveness), ``kind`` (k-induction;
+liveness through liveness-to-safety), ``pdr`` (Spacer; liveness through
+liveness-to-safety), and ``auto``:
+
+1. the explicit engine when the model is small (it finishes within a small state and
+   time budget);
+2. otherwise a short BMC run for a quick counterexample (a lasso for liveness);
+3. then PDR for a proof (or a deep counterexample), k-induction if PDR gives up;
+4. otherwise HOLDS_UP_TO the depth BMC reached.
+
+Every symbolic verdict is backed by the concrete :class:`~carve.check.system.System`:
+a counterexample (or witness) is replayed with :func:`~carve.check.replay.guided_replay`
+and reported only when the replay confirms it; a proof comes from a checked invariant
+(PDR), a re-checked inductive step (k-induction), or an exhausted bound. A path that
+ends where BT.CPP would raise is reported as UNKNOWN with the reason; one that needs
+more tickOnce passes than unrolled makes the portfolio translate again with twice the
+passes (up to :data:`MAX_PASSES`).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Callable, Sequence
+
+from carve.check.bmc import End, Outcome, Path, bmc
+from carve.check.explicit import check_explicit
+import z3  # type: ignore[import-untyped]
+
+from carve.check.kinduction import houdini, kinduction
+from carve.check.liveness import lasso, liveness_to_safety
+from carve.check.pdr import pdr
+from carve.check.replay import guided_replay
+from carve.check.solver import Answer, Deadline
+from carve.check.system import System, tick_cap_for
+from carve.check.verdict import CheckResult, Verdict
+from carve.errors import CarveError
+from carve.model.contracts import BoundModel
+from carve.model.ir import Tree
+from carve.model.properties import Property, PropertyKind
+from carve.runtime.machine import TickMode
+from carve.translate import TransitionSystem, Unsupported, translate
+
+ENGINES = ("auto", "explicit", "bmc", "kind", "pdr")
+#: The most tickOnce passes the portfolio unrolls before it reports UNKNOWN.
+MAX_PASSES = 64
+#: ``auto``: the explicit engine's share of the budget, and its state limit.
+AUTO_EXPLICIT_SHARE = 0.25
+AUTO_EXPLICIT_STATES = 20_000
+#: ``auto``: the quick BMC run's share of the budget and depth.
+AUTO_BMC_SHARE = 0.15
+AUTO_BMC_DEPTH = 25
+#: Depth limits when an engine runs until its budget is spent.
+DEFAULT_MAX_DEPTH = 10_000
+
+
+def is_liveness(prop: Property) -> bool:
+    return prop.kind in (PropertyKind.EVENTUALLY, PropertyKind.RESPONSE, PropertyKind.TERMINATION) and \
+        prop.within is None
+
+
+class _Check:
+    """One property on one tree: translation, engines, replay, verdicts."""
+
+    def __init__(self, tree: Tree, bound: BoundModel, prop: Property, mode: TickMode, period_ms: int,
+                 deadline: Deadline, started: float) -> None:
+        self.tree = tree
+        self.bound = bound
+        self.prop = prop
+        self.mode = mode
+        self.period_ms = period_ms
+        self.deadline = deadline
+        self.started = started
+        self.liveness = is_liveness(prop)
+        self.reachable = prop.kind is PropertyKind.REACHABLE
+        self.passes: int | None = None
+        self._ts: TransitionSystem | None = None
+        self._system: System | None = None
+        self._prepared: dict[tuple[int, bool], tuple[TransitionSystem, list[z3.BoolRef]]] = {}
+
+    # --- parts ------------------------------------------------------------------------
+
+    def ts(self) -> TransitionSystem:
+        if self._ts is None:
+            self._ts = translate(self.tree, self.bound, self.prop, mode=self.mode, period_ms=self.period_ms,
+                                 passes=self.passes, max_passes=MAX_PASSES)
+        return self._ts
+
+    def system(self) -> System:
+        if self._system is None:
+            self._system = System(self.tree, self.bound, self.mode, self.period_ms,
+                                  tick_cap=tick_cap_for([self.prop]))
+        return self._system
+
+    def result(self, verdict: Verdict, engine: str, reason: str, *, trace: object = None,
+               bound: int | None = None) -> CheckResult:
+        return CheckResult(self.prop, verdict, engine, trace, bound, reason,  # type: ignore[arg-type]
+                           time.monotonic() - self.started, None)
+
+    def more_passes(self) -> bool:
+        """After an overflow: translate again with twice the passes (False at the limit)."""
+        current = self.ts().passes
+        if current >= MAX_PASSES:
+            return False
+        self.passes = min(current * 2, MAX_PASSES)
+        self._ts = None
+        return True
+
+    # --- from paths to verdicts -------------------------------------------------------------
+
+    def from_path(self, path: Path, engine: str) -> CheckResult | None:
+        """The verdict a path shows (None: an overflow, translate with more passes)."""
+        if path.end is End.OVERFLOW:
+            if self.more_passes():
+                return None
+            return self.result(Verdict.UNKNOWN, engine, f"tickOnce can need more than {MAX_PASSES} wake-up passes "
+                                                        f"(tick {path.ticks}); the symbolic engines do not unroll more")
+        if path.end is End.ERROR:
+            why = f": {path.reason}" if path.reason else ""
+            return self.result(Verdict.UNKNOWN, engine, f"the tree reaches a step where BT.CPP raises, at tick "
+                                                        f"{path.ticks}{why}")
+        observations = [{k: v for k, v in obs.items() if k != "tick"} for obs in path.observations]
+        start = path.loop_start
+        if start is not None:
+            # the TS loop closes on the core state; one more round closes it on whole states
+            observations = observations + observations[start + 1:]
+            start = path.ticks
+        try:
+            trace = guided_replay(self.system(), observations, self.prop,  # type: ignore[arg-type]
+                                  loop_start=start)
+        except CarveError as error:
+            return self.result(Verdict.UNKNOWN, engine, f"the counterexample could not be replayed: {error.message}")
+        wanted = "proved" if self.reachable else "violated"
+        if trace is None or trace.verdict != wanted:
+            what = "witness" if self.reachable else "counterexample"
+            return self.result(Verdict.UNKNOWN, engine, f"the symbolic {what} ({path.ticks} ticks) does not replay on "
+                                                        "the concrete system")
+        if self.reachable:
+            return self.result(Verdict.PROVED, engine, f"reachable at tick {path.ticks} (witness trace)", trace=trace)
+        if start is not None:
+            return self.result(Verdict.VIOLATED, engine, f"a fair loop from tick {start} to tick "
+                                                         f"{len(observations) - 1} keeps it pending", trace=trace)
+        return self.result(Verdict.VIOLATED, engine, f"violated at tick {path.ticks}", trace=trace)
+
+    def none_found(self, outcome: Outcome, engine: str) -> CheckResult:
+        """No path: a proof (complete), or a bound."""
+        if outcome.complete:
+            if self.reachable:
+                return self.result(Verdict.VIOLATED, engine, f"no reachable state satisfies the formula "
+                                                             f"({outcome.reason})")
+            return self.result(Verdict.PROVED, engine, f"holds on every {'fair path' if self.liveness else 'path'} "
+                                                       f"({outcome.reason})")
+        if self.reachable:
+            return self.result(Verdict.UNKNOWN, engine, f"not reached within the first {outcome.bound} ticks",
+                               bound=outcome.bound)
+        what = "no fair lasso" if self.liveness else "no violation"
+        return self.result(Verdict.HOLDS_UP_TO, engine, f"{what} within the first {outcome.bound} ticks",
+                           bound=outcome.bound)
+
+    def unknown(self, outcome: Outcome, engine: str) -> CheckResult:
+        bound = outcome.bound if outcome.bound > 0 else None
+        detail = f"; no violation within the first {bound} ticks" if bound and not self.reachable else ""
+        return self.result(Verdict.UNKNOWN, engine, f"{outcome.reason or 'unknown'}{detail}", bound=bound)
+
+    def decide(self, run: Callable[[], Outcome], engine: str, *, path_states: Callable[[Path], Path] | None = None
+               ) -> CheckResult:
+        """Run an engine (again after an overflow) and turn its outcome into a verdict."""
+        while True:
+            outcome = run()
+            if outcome.answer is Answer.SAT:
+                assert outcome.path is not None
+                path = path_states(outcome.path) if path_states is not None else outcome.path
+                verdict = self.from_path(path, engine)
+                if verdict is None:
+                    continue
+                return verdict
+            if outcome.answer is Answer.UNSAT:
+                return self.none_found(outcome, engine)
+            return self.unknown(outcome, engine)
+
+    # --- engines ----------------------------------------------------------------------------
+
+    def bmc(self, max_depth: int = DEFAULT_MAX_DEPTH, deadline: Deadline | None = None) -> CheckResult:
+        budget = deadline or self.deadline
+        if self.liveness:
+            result = self.decide(lambda: lasso(self.ts(), max_depth=max_depth, deadline=budget), "bmc")
+        else:
+            result = self.decide(lambda: bmc(self.ts(), max_depth=max_depth, deadline=budget,
+                                             target=self.reachable), "bmc")
+        if result.verdict is Verdict.UNKNOWN and result.bound is not None and not self.reachable and \
+                budget.expired() and "replay" not in result.reason and "raises" not in result.reason:
+            what = "no fair lasso" if self.liveness else "no violation"
+            return self.result(Verdict.HOLDS_UP_TO, "bmc", f"{what} within the first {result.bound} ticks "
+                                                            "(the time budget was spent)", bound=result.bound)
+        return result
+
+    def safety_ts(self) -> tuple[TransitionSystem, list[z3.BoolRef]]:
+        """The safety problem (liveness through liveness-to-safety), specialised on the
+        structural invariants Houdini proves, and the proven invariants that remain."""
+        ts = self.ts()
+        key = (id(ts), self.liveness)
+        cached = self._prepared.get(key)
+        if cached is None:
+            problem = liveness_to_safety(ts) if self.liveness else ts
+            lemmas = houdini(problem, problem.candidates, self.deadline)
+            specialised, _, rest = problem.specialize(lemmas)
+            cached = (specialised, rest)
+            self._prepared[key] = cached
+        return cached
+
+    def kind(self, max_k: int = DEFAULT_MAX_DEPTH) -> CheckResult:
+        def run() -> Outcome:
+            problem, lemmas = self.safety_ts()
+            return kinduction(problem, max_k=max_k, deadline=self.deadline, target=self.reachable, lemmas=lemmas)
+        return self.decide(run, "kind", path_states=self.l2s_path if self.liveness else None)
+
+    def pdr(self) -> CheckResult:
+        def run() -> Outcome:
+            problem, lemmas = self.safety_ts()
+            return pdr(problem, deadline=self.deadline, target=self.reachable, lemmas=lemmas)[0]
+        return self.decide(run, "pdr", path_states=self.l2s_path if self.liveness else None)
+
+    @staticmethod
+    def l2s_path(path: Path) -> Path:
+        """A path of the liveness-to-safety TS as a lasso of the TS (its observations are
+        the TS's observables already)."""
+        if path.end is not End.BAD:
+            return path
+        start = None
+        for k in range(1, len(path.states)):
+            if path.states[k].get("l2s.saved") and not path.states[k - 1].get("l2s.saved"):
+                start = k - 1
+                break
+        return Path(path.states, path.inputs, End.LOOP, start, path.reason, path.observations)
+
+    def explicit(self, timeout_s: float | None = None, max_states: int | None = None) -> CheckResult:
+        remaining = self.deadline.remaining()
+        budget = timeout_s if timeout_s is not None else (remaining if remaining is not None else 60.0)
+        kwargs = {"max_states": max_states} if max_states is not None else {}
+        result = check_explicit(self.system(), self.prop, timeout_s=max(budget, 0.01), **kwargs)  # type: ignore[arg-type]
+        return result
+
+    def auto(self, timeout_s: float | None) -> CheckResult:
+        share = (timeout_s or 60.0) * AUTO_EXPLICIT_SHARE
+        try:
+            first = self.explicit(timeout_s=share, max_states=AUTO_EXPLICIT_STATES)
+        except CarveError as error:  # e.g. the System raises where BT.CPP would
+            first = self.result(Verdict.UNKNOWN, "explicit", error.message)
+        if first.verdict is not Verdict.UNKNOWN:
+            return _renamed(first, "auto:explicit")
+        try:
+            self.ts()
+        except Unsupported as unsupported:
+            return _renamed(first, "auto:explicit", f"{first.reason}; {unsupported}")
+        quick = Deadline(min((timeout_s or 60.0) * AUTO_BMC_SHARE, self.deadline.remaining() or 1e9))
+        found = self.bmc(max_depth=AUTO_BMC_DEPTH, deadline=quick)
+        if found.verdict in (Verdict.VIOLATED,) or (self.reachable and found.verdict is Verdict.PROVED):
+            return _renamed(found, "auto:bmc")
+        proved = self.pdr()
+        if proved.verdict is not Verdict.UNKNOWN:
+            return _renamed(proved, "auto:pdr")
+        if not self.deadline.expired():
+            induced = self.kind()
+            if induced.verdict in (Verdict.PROVED, Verdict.VIOLATED):
+                return _renamed(induced, "auto:kind")
+        if found.verdict is Verdict.HOLDS_UP_TO:
+            return _renamed(found, "auto:bmc", f"{found.reason}; PDR: {proved.reason}")
+        return _renamed(proved, "auto:pdr")
+
+
+def _renamed(result: CheckResult, engine: str, reason: str | None = None) -> CheckResult:
+    return CheckResult(result.property, result.verdict, engine, result.trace, result.bound,
+                       result.reason if reason is None else reason, result.seconds, result.states)
+
+
+def check(tree: Tree, bound: BoundModel, prop: Property, engine: str = "auto", timeout_s: float | None = 30.0,
+          mode: TickMode = TickMode.ONCE, *, period_ms: int = 100, max_depth: int | None = None) -> CheckResult:
+    """Decide one property with ``engine`` within ``timeout_s`` seconds (None: no limit)."""
+    if engine not in ENGINES:
+        raise CarveError(f"unknown engine '{engine}'", choices=ENGINES)
+    started = time.monotonic()
+    work = _Check(tree, bound, prop, mode, period_ms, Deadline(timeout_s), started)
+    if engine == "explicit":
+        return work.explicit(timeout_s)
+    if engine == "auto":
+        return work.auto(timeout_s)
+    try:
+        work.ts()
+    except Unsupported as unsupported:
+        return work.result(Verdict.UNKNOWN, engine, str(unsupported))
+    if engine == "bmc":
+        return work.bmc(max_depth if max_depth is not None else DEFAULT_MAX_DEPTH)
+    if engine == "kind":
+        return work.kind(max_depth if max_depth is not None else DEFAULT_MAX_DEPTH)
+    return work.pdr()
+
+
+def check_properties(tree: Tree, bound: BoundModel, props: Sequence[Property], *, engine: str = "auto",
+                     timeout_s: float = 30.0, mode: TickMode = TickMode.ONCE,
+                     period_ms: int = 100) -> list[CheckResult]:
+    """One result per property, in order; ``timeout_s`` [s] applies to each property."""
+    return [check(tree, bound, prop, engine, timeout_s, mode, period_ms=period_ms) for prop in props]
+
+
+__all__ = ["check", "check_properties", "ENGINES", "MAX_PASSES", "is_liveness"]

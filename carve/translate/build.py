@@ -1,0 +1,379 @@
+"""Tree + contracts + property -> :class:`~carve.translate.ts.TransitionSystem`.
+
+State variables (all with finite domains):
+
+- ``st[u]`` the stored status of node ``u`` (IDLE..FAILURE; SKIPPED is never stored);
+- ``mem[u].<field>`` node memory: child indices, skipped counts, Parallel completed
+  flags and counters, IfThenElse branch, Switch running child, TryCatch state,
+  Repeat/Retry counters (not kept for -1, whose counter only grows), RunOnce's stored
+  status, Precondition's flag, timers' started/flag/armed and *remaining ticks* to the
+  deadline (``ceil(msec / period_ms)`` when armed, decremented after each root tick);
+- ``w:<name>`` world variables and typed blackboard entries (by storage key);
+- ``runs[u]`` for an action leaf with a contract: RUNNING answers so far in this run
+  (saturating at max(min_ticks, max_ticks));
+- ``wake`` BT.CPP's sticky wake-up flag (tickOnce only);
+- per-tick observables of the observed nodes: ``obs.status[u]`` (the property
+  observable ``status(n)``), ``obs.ticked[u]``, ``obs.halted[u]``, ``obs.started[u]``,
+  ``obs.succ[u]``; ``obs.pre`` (a leaf started with its ``requires`` false);
+- ``tick`` (saturating) when a property needs it, ``err``/``ovf`` (sticky fault sinks),
+  and the property's monitor variables.
+
+One transition = the environment's updates, then one root tick (all of tickOnce's
+wake-up passes), then time advances by one period.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Hashable, Iterable, Mapping
+
+import z3  # type: ignore[import-untyped]
+
+from carve.model.contracts import BoundModel, LeafKind
+from carve.model.ir import Node, Tree
+from carve.model.properties import Property
+from carve.model.world import Domain, Kind
+from carve.runtime.machine import TickMode
+from carve.runtime.status import FAILURE, IDLE, RUNNING, SUCCESS
+from carve.translate.exprs import SBool, SNum, SymVal, Translator, Unsupported, from_domain, to_term
+from carve.translate.semantics import SEQUENCES, TIMERS, Unrolling
+from carve.translate.terms import FALSE, TRUE, Fin, and_, is_false, ite_bool, ite_int, not_, or_
+from carve.translate.ts import Event, TransitionSystem, Var
+
+DEFAULT_PERIOD_MS = 100
+#: Wake-up passes unrolled when the static estimate is larger (overflow is detected).
+DEFAULT_MAX_PASSES = 8
+
+
+@dataclass(frozen=True, slots=True)
+class Options:
+    mode: TickMode = TickMode.ONCE
+    period_ms: int = DEFAULT_PERIOD_MS
+    passes: int | None = None  # None: the static estimate, capped at max_passes
+    max_passes: int = DEFAULT_MAX_PASSES
+    observe_all: bool = False
+    env_before_first_tick: bool = True
+
+
+def pass_estimate(tree: Tree, mode: TickMode) -> int:
+    """How many wake-up passes one tickOnce can take, estimated from the tree.
+
+    Exact (1) when nothing can signal a wake-up; otherwise one pass per possible yield
+    of a run (plus the sticky flag of the previous tick). Repeat/Retry of -1 cycles,
+    KeepRunningUntilFailure and reactive parents can restart yielding nodes within a
+    tick; the overflow observable catches every case the estimate misses.
+    """
+    if mode is TickMode.EXACTLY:
+        return 1
+    yields = 0
+    for node in tree.nodes:
+        if node.id in SEQUENCES and SEQUENCES[node.id][2]:
+            yields += max(len(node.children) - 1, 0)
+        elif node.id in ("Repeat", "RetryUntilSuccessful"):
+            port = node.port("num_cycles" if node.id == "Repeat" else "num_attempts")
+            try:
+                limit = int(port.text) if port is not None else 0
+            except ValueError:
+                limit = 4
+            yields += limit if limit > 0 else 4
+        elif node.id in TIMERS:
+            yields += 1
+    return 1 if yields == 0 else yields + 2
+
+
+class Builder:
+    def __init__(self, tree: Tree, bound: BoundModel, prop: Property | None, options: Options,
+                 observed: frozenset[int] | None) -> None:
+        self.tree = tree
+        self.bound = bound
+        self.prop = prop
+        self.options = options
+        self.mode = options.mode
+        self.passes = options.passes if options.passes is not None else min(pass_estimate(tree, self.mode),
+                                                                              options.max_passes)
+        self.passes = max(self.passes, 1)
+        # the repeat detection of tickOnce reads every node's observables of the tick
+        tracked = None if self.mode is TickMode.ONCE and self.passes > 1 else observed
+        self.u = Unrolling(tree, bound, period_ms=options.period_ms, observed=tracked)
+        self.observed_uids = [n.uid for n in tree.nodes if observed is None or n.uid in observed]
+        self.tracked_uids = [n.uid for n in tree.nodes if self.u.is_observed(n.uid)]
+        self.state: list[Var] = []
+        self.consts: dict[str, z3.ExprRef] = {}
+        self.init_parts: list[z3.BoolRef] = []
+        self.next: dict[str, z3.ExprRef] = {}
+        self.observables: dict[str, z3.ExprRef] = {}
+        self.constants: set[str] = set()
+        self.kinds: dict[str, object] = {}
+
+    def var(self, name: str, kind: str, lo: int = 0, hi: int = 1, values: tuple[int, ...] | None = None) -> z3.ExprRef:
+        if values is not None and len(values) == hi - lo + 1:
+            values = None
+        if kind == "int" and (lo == hi or (values is not None and len(values) == 1)):
+            # a constant: no state variable
+            constant = z3.IntVal(values[0] if values is not None else lo)
+            self.consts[name] = constant
+            self.constants.add(name)
+            return constant
+        var = Var(name, kind, lo, hi, values)
+        self.state.append(var)
+        const = var.const()
+        self.consts[name] = const
+        return const
+
+    # --- the state ------------------------------------------------------------------------
+
+    def declare(self) -> None:
+        u = self.u
+        f = u.frame
+        for node in self.tree.nodes:
+            values = u.status_values(node)
+            t = self.var(f"st[{node.uid}]", "int", min(values), max(values), tuple(values))
+            f.status[node.uid] = Fin.of_term(t, list(values))
+            self.init_parts.append(t == IDLE)
+        for uid, fields in u.layout.fields.items():
+            mem: dict[str, Fin | z3.ArithRef] = {}
+            for name, kind, lo, hi in fields:
+                t = self.var(f"mem[{uid}].{name}", kind, lo, hi)
+                if kind == "bool":
+                    assert isinstance(t, z3.BoolRef)
+                    mem[name] = Fin.of_bool(t)
+                    self.init_parts.append(not_(t))
+                else:
+                    assert isinstance(t, z3.ArithRef)
+                    mem[name] = Fin.of_term(t, list(range(lo, hi + 1)))
+                    initial = -1 if name == "running" else 0
+                    self.init_parts.append(t == initial)
+            f.mem[uid] = mem
+        for variable in self.bound.world.variables:
+            domain = variable.domain
+            if domain.kind is Kind.BOOL:
+                t = self.var(f"w:{variable.name}", "bool")
+            elif domain.kind is Kind.ENUM:
+                t = self.var(f"w:{variable.name}", "int", 0, len(domain.names) - 1)
+            else:
+                t = self.var(f"w:{variable.name}", "int", domain.min, domain.max)
+            f.vals[variable.name] = from_domain(domain, t)
+            from carve.translate.exprs import constant
+            self.init_parts.append(or_(*[to_term(constant(domain, value)) == t for value in variable.initial]))
+            self.observables[variable.name] = t
+            self.kinds[variable.name] = domain
+        for uid, cap in u.run_caps.items():
+            t = self.var(f"runs[{uid}]", "int", 0, cap)
+            f.runs[uid] = Fin.of_term(t, list(range(cap + 1)))
+            self.init_parts.append(t == 0)
+        if self.mode is TickMode.ONCE:
+            wake = self.var("wake", "bool")
+            assert isinstance(wake, z3.BoolRef)
+            f.wake = wake
+            self.init_parts.append(not_(wake))
+        for uid in self.observed_uids:
+            t = self.var(f"obs.status[{uid}]", "int", 0, 4)
+            self.init_parts.append(t == IDLE)
+            for name in ("ticked", "halted", "started", "succ"):
+                b = self.var(f"obs.{name}[{uid}]", "bool")
+                self.init_parts.append(not_(b))
+        for uid in self.tracked_uids:
+            f.ret[uid] = Fin.const(-1)
+            f.ticked[uid] = FALSE
+            f.halted[uid] = FALSE
+            f.started[uid] = FALSE
+            f.succeeded[uid] = FALSE
+        pre = self.var("obs.pre", "bool")
+        self.init_parts.append(not_(pre))
+        for name in ("err", "ovf"):
+            b = self.var(name, "bool")
+            self.init_parts.append(not_(b))
+
+    # --- one transition -----------------------------------------------------------------------
+
+    def environment(self) -> None:
+        u = self.u
+        for update in self.bound.world.updates:
+            translator = u.contract_translator(f"the environment update '{update.name}' ({update.location})")
+            enabled = TRUE if update.when is None else translator.to_bool(translator.value(update.when, TRUE), TRUE,
+                                                                          "'when'")
+            if not update.always:
+                chosen = u.new_input(f"env:{update.name}", 0, 1, enabled)
+                enabled = and_(enabled, chosen.is_(1))
+            u.apply_assignments(update.assignments, enabled, f"the environment update '{update.name}'")
+
+    def step(self, passes: int) -> tuple[Fin, z3.BoolRef]:
+        """Engine.step: timers, pass 0, then (tickOnce) a pass per consumed wake-up.
+
+        A tick that would need pass ``passes`` is cut off as System cuts it when its
+        pass-start situations repeat (a shorter choice sequence gives the same states),
+        and is an *overflow* otherwise (the unrolling is too short)."""
+        u = self.u
+        f = u.frame
+        root = self.tree.root
+        u.pass_index = 0
+        u.fire_timers(TRUE)
+        detect = self.mode is TickMode.ONCE and passes > 1
+        snapshots = [u.snapshot()] if detect else []
+        status = u.execute(root, TRUE)
+        overflow = FALSE
+        if self.mode is TickMode.ONCE:
+            live = TRUE
+            for p in range(1, passes):
+                u.pass_index = p
+                running = and_(live, status.is_(RUNNING))
+                u.fire_timers(running)
+                go = and_(running, f.wake)
+                f.wake = and_(f.wake, not_(go))
+                if detect:
+                    snapshots.append(u.snapshot())
+                result = u.execute(root, go)
+                status = Fin.ite(go, result, status)
+                live = go
+            u.pass_index = passes - 1
+            running = and_(live, status.is_(RUNNING))
+            u.fire_timers(running)
+            needed = and_(running, f.wake)
+            if detect and not is_false(needed):
+                f.wake = and_(f.wake, not_(needed))
+                snapshots.append(u.snapshot())
+                repeat = or_(*[u.same(snapshots[i], snapshots[j])
+                               for j in range(len(snapshots)) for i in range(j)])
+                u.constraints.append(not_(and_(needed, repeat)))
+                overflow = and_(needed, not_(repeat))
+            else:
+                overflow = needed
+        else:
+            u.fire_timers(TRUE)
+        u.set_status(root.uid, status.in_((SUCCESS, FAILURE)), IDLE)
+        return status, overflow
+
+    def build(self) -> TransitionSystem:
+        passes = self.passes
+        self.declare()
+        u = self.u
+        f = u.frame
+        err_now = self.consts["err"]
+        ovf_now = self.consts["ovf"]
+        assert isinstance(err_now, z3.BoolRef) and isinstance(ovf_now, z3.BoolRef)
+        self.environment()
+        status, overflow = self.step(passes)
+        # time advances by one period after the tick
+        for node in u.timers:
+            armed = u.mem(node.uid, "armed")
+            rem = u.mem(node.uid, "rem")
+            f.mem[node.uid]["rem"] = Fin.ite(armed.is_(True), rem.map(lambda r: max(int(r) - 1, 0)),  # type: ignore[call-overload]
+                                             Fin.const(0))
+        # canonical run counters: 0 unless RUNNING
+        for uid in u.run_caps:
+            f.runs[uid] = Fin.ite(f.status[uid].is_(RUNNING), f.runs[uid], Fin.const(0))
+        # System: a typed blackboard entry outside its domain after the tick is an error
+        for variable in self.bound.world.variables:
+            board_value = f.vals[variable.name]
+            if variable.blackboard and variable.domain.kind is Kind.INT and isinstance(board_value, SNum):
+                inside = and_(board_value.t >= variable.domain.min, board_value.t <= variable.domain.max)
+                u.error(not_(inside), f"the tree sets the blackboard entry '{variable.name}' outside its domain "
+                                      f"{variable.domain}")
+                f.vals[variable.name] = SNum(ite_int(inside, board_value.t, z3.IntVal(variable.domain.min)))
+        nxt = self.next
+        variables = {var.name: var for var in self.state}
+
+        def clamped(name: str, value: Fin) -> z3.ArithRef:
+            """The value kept in the variable's domain: only unreachable states leave it
+            (e.g. a skipped count above the number of children), so the domain is an
+            inductive invariant by construction (k-induction relies on it)."""
+            if name in self.constants:
+                return self.consts[name]
+            var = variables[name]
+            allowed = var.values if var.values is not None else range(var.lo, var.hi + 1)
+            return value.map(lambda v: v if v in allowed else var.lo).term()
+
+        for node in self.tree.nodes:
+            nxt[f"st[{node.uid}]"] = clamped(f"st[{node.uid}]", f.status[node.uid])
+        for uid, fields in u.layout.fields.items():
+            for name, kind, _, _ in fields:
+                value = f.mem[uid][name]
+                assert isinstance(value, Fin)
+                key = f"mem[{uid}].{name}"
+                nxt[key] = value.bool_term() if kind == "bool" else clamped(key, value)
+        for variable in self.bound.world.variables:
+            nxt[f"w:{variable.name}"] = to_term(f.vals[variable.name])
+        for uid in u.run_caps:
+            nxt[f"runs[{uid}]"] = clamped(f"runs[{uid}]", f.runs[uid])
+        if self.mode is TickMode.ONCE:
+            nxt["wake"] = f.wake
+        for uid in self.observed_uids:
+            returned = f.ret[uid]
+            stored = f.status[uid]
+            derived = Fin.ite(stored.is_(RUNNING), Fin.const(RUNNING), Fin.const(IDLE))
+            observed_status = Fin([(v, c) for v, c in returned.cases if v != -1]
+                                  + [(v, and_(returned.is_(-1), c)) for v, c in derived.cases])
+            nxt[f"obs.status[{uid}]"] = clamped(f"obs.status[{uid}]", observed_status)
+            nxt[f"obs.ticked[{uid}]"] = f.ticked[uid]
+            nxt[f"obs.halted[{uid}]"] = f.halted[uid]
+            nxt[f"obs.started[{uid}]"] = f.started[uid]
+            nxt[f"obs.succ[{uid}]"] = f.succeeded[uid]
+        nxt["obs.pre"] = f.pre_violation
+        error_now = or_(*[c for c, _ in u.errors])
+        nxt["err"] = or_(err_now, error_now)
+        nxt["ovf"] = or_(ovf_now, overflow)
+        # observables over the current state
+        for uid in self.observed_uids:
+            self.observables[f"status[{uid}]"] = self.consts[f"obs.status[{uid}]"]
+            self.kinds[f"status[{uid}]"] = "status"
+            for name in ("ticked", "halted", "started"):
+                self.observables[f"{name}[{uid}]"] = self.consts[f"obs.{name}[{uid}]"]
+                self.kinds[f"{name}[{uid}]"] = "bool"
+        for node in self.tree.nodes:
+            self.observables[f"running[{node.uid}]"] = self.consts[f"st[{node.uid}]"] == RUNNING
+            self.kinds[f"running[{node.uid}]"] = "bool"
+        root_uid = self.tree.root.uid
+        if root_uid in self.observed_uids:
+            self.observables["root"] = self.consts[f"obs.status[{root_uid}]"]
+            self.kinds["root"] = "status"
+        for name in self.constants:
+            nxt.pop(name, None)
+        # sinks: once faulty, stay (the engines never go through a fault)
+        fault_now = or_(err_now, ovf_now)
+        for name, term in list(nxt.items()):
+            if name not in ("err", "ovf"):
+                nxt[name] = z3.If(fault_now, self.consts[name], term) if not is_false(fault_now) else term
+        input_constraint = and_(*u.constraints)
+        events = tuple(Event(p, uid, g, status_fin.term()) for p, uid, g, status_fin in u.events)
+        stats = {"state_vars": len(self.state), "inputs": len(u.inputs), "passes": passes,
+                 "leaf_call_sites": len(u.events)}
+        return self._finish(input_constraint, events, passes, stats)
+
+    def _finish(self, input_constraint: z3.BoolRef, events: tuple[Event, ...], passes: int,
+                stats: dict[str, int]) -> TransitionSystem:
+        from carve.translate.lemmas import candidates
+        from carve.translate.props import encode_property
+        inputs = tuple(Var(spec.name, "int", spec.lo, spec.hi) for spec in self.u.inputs)
+        ts = TransitionSystem(
+            state=tuple(self.state), inputs=inputs, init_formula=and_(*self.init_parts), next_terms=dict(self.next),
+            input_constraint=input_constraint, observables=dict(self.observables), observable_kinds=dict(self.kinds),
+            error_formula=self.consts["err"], overflow_formula=self.consts["ovf"],
+            error_messages=tuple(self.u.errors), events=events, passes=passes, mode=self.mode.value, stats=stats,
+            candidates=tuple(candidates(self.tree, self.consts,
+                                        {n.uid: self.u.status_values(n) for n in self.tree.nodes})))
+        if self.prop is None:
+            return ts
+        return encode_property(ts, self.tree, self.bound, self.prop)
+
+
+def translate(tree: Tree, bound: BoundModel, prop: Property | None = None, *, mode: TickMode = TickMode.ONCE,
+              period_ms: int = DEFAULT_PERIOD_MS, passes: int | None = None, max_passes: int = DEFAULT_MAX_PASSES,
+              observe_all: bool = False, observe: Iterable[int] = ()) -> TransitionSystem:
+    """The transition system of ``tree`` under its contracts, with ``prop`` encoded.
+
+    The tick's observables are kept for the root, the nodes ``prop`` reads and the nodes
+    in ``observe`` (every node with ``observe_all``). Raises
+    :class:`~carve.translate.exprs.Unsupported` for what the symbolic engines do not
+    encode.
+    """
+    from carve.translate.props import observed_nodes
+    observed: frozenset[int] | None = None
+    if not observe_all:
+        observed = frozenset({tree.root.uid}) | frozenset(observe) | (
+            observed_nodes(tree, prop) if prop is not None else frozenset())
+    options = Options(mode=mode, period_ms=period_ms, passes=passes, max_passes=max_passes, observe_all=observe_all)
+    return Builder(tree, bound, prop, options, observed).build()
+
+
+def _unused() -> None:
+    del Hashable, Mapping, Node, Domain, LeafKind, SBool, SNum, SymVal, Translator, ite_bool, ite_int, FAILURE

@@ -1,0 +1,291 @@
+"""The transition system: finite-domain state variables, one transition per root tick.
+
+All formulas are built once over *canonical* constants (``x`` for the current value of
+state variable ``x``, ``x'`` for its next value, ``x!in`` for an input) and instantiated
+by substitution, so a BMC unrolling or a Horn rule pays for the symbolic execution of
+the tree only once.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass, field
+from typing import Callable, Mapping, Sequence
+
+import z3  # type: ignore[import-untyped]
+
+from carve.translate.terms import and_
+
+
+@dataclass(frozen=True, slots=True)
+class Var:
+    """A state or input variable: a boolean, or an integer in ``[lo, hi]``."""
+
+    name: str
+    kind: str  # "bool" | "int"
+    lo: int = 0
+    hi: int = 1
+    values: tuple[int, ...] | None = None  # the exact values, when not all of lo..hi
+
+    def const(self, suffix: str = "") -> z3.ExprRef:
+        name = self.name + suffix
+        return z3.Bool(name) if self.kind == "bool" else z3.Int(name)
+
+    def domain(self, term: z3.ExprRef) -> z3.BoolRef:
+        if self.kind == "bool":
+            return z3.BoolVal(True)
+        if self.lo == self.hi:
+            return term == self.lo
+        if self.values is not None:
+            return z3.Or([term == v for v in self.values])
+        return z3.And(term >= self.lo, term <= self.hi)
+
+    @property
+    def size(self) -> int:
+        if self.values is not None:
+            return len(self.values)
+        return 2 if self.kind == "bool" else self.hi - self.lo + 1
+
+
+Vars = Mapping[str, z3.ExprRef]
+ObservationDecoder = Callable[[Callable[[z3.ExprRef], z3.ExprRef]], dict[str, object]]
+
+
+@dataclass(frozen=True, slots=True)
+class Event:
+    """A leaf event of one pass: the leaf ``uid`` was ticked (``code`` the status) or
+    halted while RUNNING (``code`` -1), where ``guard`` holds (over state and inputs)."""
+
+    pass_index: int
+    uid: int
+    guard: z3.BoolRef
+    code: z3.ArithRef
+
+
+@dataclass(frozen=True, slots=True)
+class Liveness:
+    """A persistence obligation: a counterexample is a fair path on which ``persist``
+    holds from some point on forever. ``fairness`` are Streett pairs (request, grant):
+    a fair loop that contains a request state also contains a grant state."""
+
+    persist: z3.BoolRef
+    fairness: tuple[tuple[z3.BoolRef, z3.BoolRef, str], ...]
+    #: ``persist`` never holds again once false (e.g. "the goal has not been seen yet")
+    monotone: bool = False
+
+
+@dataclass(frozen=True, eq=False)
+class TransitionSystem:
+    """A finite-state transition system for one tree, its contracts and one property.
+
+    ``observables`` maps flat names (as :meth:`carve.check.system.System.observe`
+    names them: world and blackboard names, ``status[<uid>]``, ``root``, ``tick``, ...)
+    to terms over the current state. ``fault`` holds in the sink states where BT.CPP
+    would raise (``error``) or where tickOnce needs more wake-up passes than unrolled
+    (``overflow``); the engines never report a verdict through a fault state.
+    """
+
+    state: tuple[Var, ...]
+    inputs: tuple[Var, ...]
+    init_formula: z3.BoolRef
+    next_terms: Mapping[str, z3.ExprRef]  # state var -> term over current state and inputs
+    input_constraint: z3.BoolRef  # over current state and inputs
+    observables: Mapping[str, z3.ExprRef]
+    observable_kinds: Mapping[str, object]  # name -> Domain | "status" | "bool" | "int"
+    bad_formula: z3.BoolRef | None = None
+    target_formula: z3.BoolRef | None = None
+    liveness: Liveness | None = None
+    error_formula: z3.BoolRef = field(default_factory=lambda: z3.BoolVal(False))
+    overflow_formula: z3.BoolRef = field(default_factory=lambda: z3.BoolVal(False))
+    error_messages: tuple[tuple[z3.BoolRef, str], ...] = ()  # over current state and inputs
+    events: tuple[Event, ...] = ()
+    #: Candidate invariants from the tree's structure (over the current state), unproved.
+    candidates: tuple[z3.BoolRef, ...] = ()
+    passes: int = 1
+    mode: str = "once"
+    notes: tuple[str, ...] = ()
+    stats: Mapping[str, int] = field(default_factory=dict)
+
+    # --- canonical constants ------------------------------------------------------
+
+    def current(self) -> dict[str, z3.ExprRef]:
+        return {v.name: v.const() for v in self.state}
+
+    def primed(self) -> dict[str, z3.ExprRef]:
+        return {v.name: v.const("'") for v in self.state}
+
+    def input_consts(self) -> dict[str, z3.ExprRef]:
+        return {v.name: v.const() for v in self.inputs}
+
+    def copy(self, suffix: str) -> dict[str, z3.ExprRef]:
+        """Fresh constants for the state variables (``name@suffix``)."""
+        return {v.name: v.const("@" + suffix) for v in self.state}
+
+    def input_copy(self, suffix: str) -> dict[str, z3.ExprRef]:
+        return {v.name: v.const("@" + suffix) for v in self.inputs}
+
+    # --- instantiation --------------------------------------------------------------
+
+    def _pairs(self, v: Vars, i: Vars | None = None) -> list[tuple[z3.ExprRef, z3.ExprRef]]:
+        pairs = [(var.const(), v[var.name]) for var in self.state]
+        if i is not None:
+            pairs += [(var.const(), i[var.name]) for var in self.inputs]
+        return pairs
+
+    def at(self, term: z3.ExprRef, v: Vars, i: Vars | None = None) -> z3.ExprRef:
+        """A term over the canonical current state (and inputs) instantiated at ``v`` (``i``)."""
+        return z3.substitute(term, *self._pairs(v, i))
+
+    def init(self, v: Vars) -> z3.BoolRef:
+        return self.at(self.init_formula, v)
+
+    def domain(self, v: Vars) -> z3.BoolRef:
+        return and_(*[var.domain(v[var.name]) for var in self.state])
+
+    def input_domain(self, i: Vars) -> z3.BoolRef:
+        return and_(*[var.domain(i[var.name]) for var in self.inputs])
+
+    @functools.cached_property
+    def trans_formula(self) -> z3.BoolRef:
+        """The transition over the canonical current, input and primed constants."""
+        parts = [self.input_constraint]
+        parts += [var.domain(var.const()) for var in self.inputs]
+        parts += [var.const("'") == self.next_terms[var.name] for var in self.state]
+        return and_(*parts)
+
+    def trans(self, v: Vars, i: Vars, v2: Vars) -> z3.BoolRef:
+        """The transition from ``v`` to ``v2`` with the inputs ``i`` (one substitution)."""
+        pairs = self._pairs(v, i) + [(var.const("'"), v2[var.name]) for var in self.state]
+        return z3.substitute(self.trans_formula, *pairs)
+
+    def bad(self, v: Vars) -> z3.BoolRef:
+        assert self.bad_formula is not None
+        return self.at(self.bad_formula, v)
+
+    def target(self, v: Vars) -> z3.BoolRef:
+        assert self.target_formula is not None
+        return self.at(self.target_formula, v)
+
+    def fault(self, v: Vars) -> z3.BoolRef:
+        return self.at(z3.Or(self.error_formula, self.overflow_formula), v)
+
+    def error(self, v: Vars) -> z3.BoolRef:
+        return self.at(self.error_formula, v)
+
+    def overflow(self, v: Vars) -> z3.BoolRef:
+        return self.at(self.overflow_formula, v)
+
+    # --- decoding -------------------------------------------------------------------
+
+    def decode(self, model: z3.ModelRef, v: Vars) -> dict[str, object]:
+        """The observations of the state ``v`` in ``model``, named as System.observe names them."""
+        from carve.translate.decode import decode_observations
+        return decode_observations(self, model, v)
+
+    def decode_state(self, model: z3.ModelRef, v: Vars) -> dict[str, bool | int]:
+        """Every state variable's value in ``model``."""
+        out: dict[str, bool | int] = {}
+        for var in self.state:
+            value = model.eval(v[var.name], model_completion=True)
+            out[var.name] = bool(z3.is_true(value)) if var.kind == "bool" else int(value.as_long())
+        return out
+
+    def decode_events(self, model: z3.ModelRef, v: Vars, i: Vars) -> list[list[tuple[int, int]]]:
+        """The leaf events of the transition from ``v`` with inputs ``i``, per pass."""
+        passes: list[list[tuple[int, int]]] = [[] for _ in range(self.passes)]
+        for event in self.events:
+            if z3.is_true(model.eval(self.at(event.guard, v, i), model_completion=True)):
+                code = model.eval(self.at(event.code, v, i), model_completion=True)
+                passes[event.pass_index].append((event.uid, int(code.as_long())))
+        while len(passes) > 1 and not passes[-1]:
+            passes.pop()
+        return passes
+
+    def error_reason(self, model: z3.ModelRef, v: Vars, i: Vars) -> str | None:
+        for condition, message in self.error_messages:
+            if z3.is_true(model.eval(self.at(condition, v, i), model_completion=True)):
+                return message
+        return None
+
+    def state_formula(self, values: Mapping[str, bool | int], v: Vars | None = None) -> z3.BoolRef:
+        """``v`` equals the given values (all state variables)."""
+        current = v if v is not None else self.current()
+        return and_(*[current[name] == value for name, value in values.items()])
+
+    def size(self) -> int:
+        return len(self.state)
+
+    def specialize(self, lemmas: Sequence[z3.BoolRef]) -> tuple[TransitionSystem, dict[str, bool | int],
+                                                               list[z3.BoolRef]]:
+        """The TS with every variable that ``lemmas`` (proven invariants) fix to a constant
+        replaced by that constant; the fixed values; the lemmas that fix nothing.
+
+        The reachable states of the result are those of this TS without the fixed
+        variables, so a verdict about one is a verdict about the other."""
+        names = {var.name: var for var in self.state}
+        fixed: dict[str, bool | int] = {}
+        rest: list[z3.BoolRef] = []
+        for lemma in lemmas:
+            found = _fixes(lemma, names)
+            if found is not None and found[0] not in fixed:
+                fixed[found[0]] = found[1]
+            else:
+                rest.append(lemma)
+        if not fixed:
+            return self, {}, list(lemmas)
+        pairs = [(names[name].const(), z3.BoolVal(value) if isinstance(value, bool) else z3.IntVal(value))
+                 for name, value in fixed.items()]
+
+        def sub(term: z3.ExprRef) -> z3.ExprRef:
+            return z3.simplify(z3.substitute(term, *pairs))
+
+        def subb(term: z3.BoolRef) -> z3.BoolRef:
+            return sub(term)
+
+        live = self.liveness
+        if live is not None:
+            live = Liveness(subb(live.persist), tuple((subb(r), subb(g), w) for r, g, w in live.fairness),
+                            live.monotone)
+        # the initial condition must allow the fixed values (true of an invariant)
+        init = subb(self.init_formula)
+        return (TransitionSystem(
+            state=tuple(var for var in self.state if var.name not in fixed), inputs=self.inputs, init_formula=init,
+            next_terms={k: sub(v) for k, v in self.next_terms.items() if k not in fixed},
+            input_constraint=subb(self.input_constraint),
+            observables={k: sub(v) for k, v in self.observables.items()},
+            observable_kinds=self.observable_kinds,
+            bad_formula=subb(self.bad_formula) if self.bad_formula is not None else None,
+            target_formula=subb(self.target_formula) if self.target_formula is not None else None,
+            liveness=live, error_formula=subb(self.error_formula), overflow_formula=subb(self.overflow_formula),
+            error_messages=tuple((subb(c), m) for c, m in self.error_messages),
+            events=tuple(Event(e.pass_index, e.uid, subb(e.guard), sub(e.code)) for e in self.events),
+            passes=self.passes, mode=self.mode, notes=self.notes + (f"{len(fixed)} variables fixed",),
+            stats=self.stats, candidates=tuple(subb(c) for c in self.candidates)), fixed, [subb(c) for c in rest])
+
+    @property
+    def core(self) -> tuple[Var, ...]:
+        """The variables that determine the future: all but the last tick's observables
+        (those are functions of the transition that produced the state)."""
+        return tuple(var for var in self.state if not var.name.startswith("obs."))
+
+
+def instantiate_many(terms: Sequence[z3.ExprRef], pairs: Sequence[tuple[z3.ExprRef, z3.ExprRef]]) -> list[z3.ExprRef]:
+    return [z3.substitute(t, *pairs) for t in terms]
+
+
+def _fixes(lemma: z3.BoolRef, names: Mapping[str, Var]) -> tuple[str, bool | int] | None:
+    """``x == c``, ``b`` or ``Not(b)`` over one state variable: (name, value)."""
+    if z3.is_const(lemma) and lemma.decl().kind() == z3.Z3_OP_UNINTERPRETED and str(lemma) in names:
+        return str(lemma), True
+    if z3.is_not(lemma):
+        inner = lemma.arg(0)
+        if z3.is_const(inner) and inner.decl().kind() == z3.Z3_OP_UNINTERPRETED and str(inner) in names:
+            return str(inner), False
+        return None
+    if z3.is_eq(lemma):
+        a, b = lemma.arg(0), lemma.arg(1)
+        for x, c in ((a, b), (b, a)):
+            if z3.is_const(x) and x.decl().kind() == z3.Z3_OP_UNINTERPRETED and str(x) in names and \
+                    z3.is_int_value(c):
+                return str(x), int(c.as_long())
+    return None

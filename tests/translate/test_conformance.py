@@ -1,0 +1,83 @@
+"""The transition system admits exactly the concrete System's steps (random trees and contracts).
+
+For reachable states s of :class:`carve.check.system.System`, the next states the TS
+admits with its state fixed to s are exactly the states of ``System.successors(s)``
+(compared on every state variable: statuses, node memory, timers, world, blackboard,
+RUNNING counts, wake-up flag, the tick's observables), in both tick modes. A step where
+the System raises (BT.CPP would) must be an *error* step of the TS.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from carve.check.system import System, SystemState
+from carve.errors import CarveError
+from carve.runtime.machine import TickMode
+from carve.translate import TransitionSystem, translate
+from tests.translate.gen import Case, cases
+from tests.translate.harness import describe_difference, encode, frozen, reachable_states, ts_successors
+
+MODES = st.sampled_from([TickMode.ONCE, TickMode.EXACTLY])
+#: CARVE_LONG_TESTS=1 runs ten times as many random cases.
+SCALE = 10 if os.environ.get("CARVE_LONG_TESTS") else 1
+
+
+def check_case(case: Case, mode: TickMode, rng: random.Random, walks: int = 3, depth: int = 4) -> int:
+    """Compare the TS with the System on a few reachable states; the number compared."""
+    system = System(case.tree, case.bound, mode)
+    ts: TransitionSystem | None = None
+    passes = None
+    try:
+        states = reachable_states(system, rng, walks, depth)
+    except CarveError:
+        states = system.initial_states()[:1]
+    compared = 0
+    for state in states:
+        try:
+            want = {frozen(encode(ts or _ts(case, mode, passes), system, after))
+                    for _, after in system.successors(state)}
+            raised = False
+        except CarveError:
+            want, raised = set(), True
+        for attempt in range(4):
+            if ts is None:
+                ts = _ts(case, mode, passes)
+            got, error, overflow = ts_successors(ts, encode(ts, system, state))
+            if not overflow or raised:
+                break
+            passes = ts.passes * 2
+            ts = None
+            want = {frozen(encode(_ts(case, mode, passes), system, after)) for _, after in system.successors(state)}
+        assert ts is not None
+        if raised:
+            # the System raises where BT.CPP would (an error), or where every tickOnce loops forever
+            # (then the TS has no successor at all)
+            assert error or overflow or not got, f"the System raises from {state}, the TS has no error step"
+            continue
+        assert not error, f"the TS has an error step from {state}, the System does not raise"
+        assert not overflow, "tickOnce needs more passes than unrolled (the System's tick ends)"
+        assert got == want, describe_difference(case.tree, got, want)
+        compared += 1
+    return compared
+
+
+def _ts(case: Case, mode: TickMode, passes: int | None) -> TransitionSystem:
+    return translate(case.tree, case.bound, mode=mode, observe_all=True, passes=passes, max_passes=64)
+
+
+@settings(max_examples=45 * SCALE, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(cases(), MODES, st.randoms(use_true_random=False))
+def test_the_ts_admits_exactly_the_systems_steps(case: Case, mode: TickMode, rng: random.Random) -> None:
+    check_case(case, mode, rng)
+
+
+@settings(max_examples=20 * SCALE, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(cases(errors=True, contracts=False, environment=False), MODES, st.randoms(use_true_random=False))
+def test_a_step_is_an_error_in_the_ts_exactly_when_the_system_raises(case: Case, mode: TickMode,
+                                                                     rng: random.Random) -> None:
+    check_case(case, mode, rng)
