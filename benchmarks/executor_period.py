@@ -3,17 +3,20 @@
 A Parallel of ``--leaves`` skill leaves (each RUNNING forever, so every root tick ticks
 all of them) spread over ``--servers`` tick-server processes on 127.0.0.1, ticked by the
 executor every ``--period-ms`` [ms] for ``--seconds`` [s] on the wall clock, with the
-runtime monitors of ``carve run`` (shadow replay, tick propagation; ``--no-monitors``
-without). Printed:
+runtime monitors of ``carve run`` (node facts from the executor's observing engine,
+tick propagation; ``--no-monitors`` without). With ``--targets K`` the leaves name K
+blackboard targets (``target="t0"``...) and a blackboard server process answers their
+properties, fetched once per target and root tick. Printed:
 
 - missed ticks (a tick that started a period or more late);
 - the tick time, median and p99 [ms]: the root tick (engine step and every leaf's Thrift
-  round trip) plus the monitors;
+  round trip) plus the monitors, and the two parts' medians;
+- the Thrift round trips per root tick;
 - the same leaf calls made with bare thriftpy2 (``request_tick`` on thriftpy2's own
   server, a handler answering BT_RUNNING, back to back), and carve's overhead as the
   ratio of the two medians (goal < 2x).
 
-    python benchmarks/executor_period.py [--seconds 60] [--leaves 50] [--period-ms 10]
+    python benchmarks/executor_period.py [--seconds 60] [--leaves 50] [--period-ms 10] [--targets K]
 """
 
 from __future__ import annotations
@@ -36,6 +39,7 @@ from carve.runtime.machine import LeafEvent
 from carve.runtime.monitoring.facts import RecordingLeaves
 from carve.runtime.monitoring.run_monitor import MonitorSettings, RunMonitor
 from carve.runtime.status import Status
+from carve.skills.blackboard import BlackboardServer
 from carve.skills.client import RemoteLeaves
 from carve.skills.interface import BT_RUNNING, Action, thrift
 from carve.skills.registry import StaticRegistry
@@ -65,16 +69,34 @@ def _carve_server(port: int, ready: Queue[int]) -> None:
     server.serve_forever()
 
 
+def _blackboard_server(port: int, ready: Queue[int], targets: int) -> None:
+    board = BlackboardServer({f"t{i}": {"found": "false", "pose": "1.0 2.0 0.0"} for i in range(targets)})
+    server = ThriftServer(thrift.BlackBoardWrapper, board, port=port)
+    ready.put(port)
+    server.serve_forever()
+
+
 def _bare_server(port: int, ready: Queue[int]) -> None:
     server = make_server(thrift.BT_request, _BareHandler(), "127.0.0.1", port, client_timeout=0)
     ready.put(port)
     server.serve()
 
 
-def tree_xml(leaves: int, servers: int) -> str:
-    body = "".join(f'<Work name="leaf{i}" serverPort="/bench{i % servers}"/>' for i in range(leaves))
+def tree_xml(leaves: int, servers: int, targets: int = 0) -> str:
+    body = "".join(f'<Work name="leaf{i}" serverPort="/bench{i % servers}"'
+                   + (f' target="t{i % targets}"' if targets else "") + "/>" for i in range(leaves))
     return (f'<root BTCPP_format="4"><BehaviorTree ID="Bench"><Parallel success_count="-1" failure_count="1">'
             f'{body}</Parallel></BehaviorTree></root>')
+
+
+class CountingLeaves(RemoteLeaves):
+    """RemoteLeaves counting their Thrift calls."""
+
+    calls = 0
+
+    def _request(self, server: str, method: str, *args: Any) -> Any:
+        self.calls += 1
+        return super()._request(server, method, *args)
 
 
 class Timed:
@@ -82,14 +104,20 @@ class Timed:
 
     def __init__(self, inner: TickObserver | None) -> None:
         self.inner = inner
+        self.observes_nodes = getattr(inner, "observes_nodes", False)
         self.tick_s: list[float] = []
+        self.root_s: list[float] = []
+        self.monitor_s: list[float] = []
         self.missed = 0
 
     def on_tick(self, record: TickRecord) -> None:
         start = time.perf_counter()
         if self.inner is not None:
             self.inner.on_tick(record)
-        self.tick_s.append(record.wall_s + time.perf_counter() - start)
+        monitor_s = time.perf_counter() - start
+        self.root_s.append(record.wall_s)
+        self.monitor_s.append(monitor_s)
+        self.tick_s.append(record.wall_s + monitor_s)
         self.missed += record.missed
 
     def on_halt(self, tick: int, events: tuple[LeafEvent, ...]) -> None:
@@ -126,6 +154,8 @@ def main() -> None:
     parser.add_argument("--servers", type=int, default=5, help="tick-server processes (default 5)")
     parser.add_argument("--period-ms", type=int, default=10, help="the executor's period [ms] (default 10: 100 Hz)")
     parser.add_argument("--bare-rounds", type=int, default=1000, help="rounds of bare calls measured (default 1000)")
+    parser.add_argument("--targets", type=int, default=0,
+                        help="blackboard targets the leaves name (default 0: no target, no blackboard)")
     parser.add_argument("--no-monitors", action="store_true", help="run the executor without the runtime monitors")
     args = parser.parse_args()
 
@@ -135,20 +165,27 @@ def main() -> None:
     bare_ports = [_free_port() for _ in range(args.servers)]
     processes = [context.Process(target=_carve_server, args=(port, ready), daemon=True) for port in carve_ports]
     processes += [context.Process(target=_bare_server, args=(port, ready), daemon=True) for port in bare_ports]
+    board_port = _free_port()
+    if args.targets:
+        processes.append(context.Process(target=_blackboard_server, args=(board_port, ready, args.targets),
+                                         daemon=True))
     for process in processes:
         process.start()
     for _ in processes:
         ready.get(timeout=30)
     time.sleep(0.3)  # thriftpy2's server listens just after it reports
     try:
-        tree = load_tree_string(tree_xml(args.leaves, args.servers), "bench.xml")
-        registry = StaticRegistry({f"/bench{i}": Address("127.0.0.1", port) for i, port in enumerate(carve_ports)})
-        leaves = RemoteLeaves(registry, blackboard=None, timeout_s=1.0)
+        tree = load_tree_string(tree_xml(args.leaves, args.servers, args.targets), "bench.xml")
+        addresses = {f"/bench{i}": Address("127.0.0.1", port) for i, port in enumerate(carve_ports)}
+        if args.targets:
+            addresses["/blackboard"] = Address("127.0.0.1", board_port)
+        registry = StaticRegistry(addresses)
+        leaves = CountingLeaves(registry, blackboard="/blackboard" if args.targets else None, timeout_s=1.0)
         recording = RecordingLeaves(leaves)
         monitor = None if args.no_monitors else RunMonitor(
             tree, None, (), recording, leaves, None,
             MonitorSettings(args.period_ms, wall_clock=True, tick_bound_s=args.period_ms / 1000),
-            servers=sorted(registry.names()))
+            servers=sorted(addresses))
         timed = Timed(monitor)
         ticks = int(args.seconds * 1000 / args.period_ms)
         bare_before = bare_rounds(bare_ports, args.leaves, args.bare_rounds // 2)
@@ -165,6 +202,8 @@ def main() -> None:
             process.kill()
 
     median, p99, worst = _stats_ms(timed.tick_s)
+    root_median, root_p99, _ = _stats_ms(timed.root_s)
+    monitor_median, monitor_p99, _ = _stats_ms(timed.monitor_s)
     bare_median, bare_p99, _ = _stats_ms(bare_before + bare_after)
     what = "root tick + monitors" if monitor is not None else "root tick, no monitors"
     print(f"{args.leaves} remote leaves on {args.servers} server processes (127.0.0.1), every {args.period_ms} ms "
@@ -174,6 +213,9 @@ def main() -> None:
           f"faults: {faults}, violated monitors: {', '.join(violated) or 'none'}")
     print(f"tick time ({what}): median {median:.2f} ms, p99 {p99:.2f} ms, max {worst:.2f} ms "
           f"({median / args.period_ms * 100:.0f}% of the period at the median)")
+    print(f"  root tick: median {root_median:.2f} ms, p99 {root_p99:.2f} ms; monitors: median {monitor_median:.2f} ms, "
+          f"p99 {monitor_p99:.2f} ms; Thrift round trips per root tick: {leaves.calls / max(1, summary.ticks):.1f}"
+          + (f" ({args.leaves} ticks, {args.targets} blackboard targets)" if args.targets else ""))
     print(f"bare thriftpy2, {args.leaves} request_tick calls back to back: median {bare_median:.2f} ms, "
           f"p99 {bare_p99:.2f} ms")
     ratio = median / bare_median

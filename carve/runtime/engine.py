@@ -44,6 +44,11 @@ class TickResult:
     #: RUNNING node (uid), in order; empty otherwise.
     returned: tuple[tuple[int, int], ...] = ()
     halted: tuple[int, ...] = ()
+    #: With an engine observing starts too: the nodes ticked while IDLE, in order, and
+    #: for each leaf tick event of ``raw_passes`` (halts aside), whether it found the leaf IDLE.
+    started: tuple[int, ...] = ()
+    leaf_starts: tuple[bool, ...] = ()
+    observed: bool = False  # made by an observing engine
 
     @property
     def passes(self) -> tuple[tuple[LeafEvent, ...], ...]:
@@ -60,11 +65,13 @@ class Engine:
     """A compiled tree: runners for every node over one working :class:`Machine`.
 
     ``max_passes`` bounds the wake-up re-ticks inside one ``tickOnce`` (BT.CPP would
-    loop forever, e.g. on a Repeat of -1 cycles over a synchronous child).
+    loop forever, e.g. on a Repeat of -1 cycles over a synchronous child). ``observe``
+    records every node's returns and halts in each :class:`TickResult`; ``starts`` (with
+    ``observe``) also the ticks that found a node IDLE.
     """
 
     def __init__(self, tree: Tree, enums: Mapping[str, int] | None = None, max_passes: int = 10_000,
-                 observe: bool = False) -> None:
+                 observe: bool = False, starts: bool = False) -> None:
         self.tree = tree
         self.max_passes = max_passes
         self.resolver = ScopeResolver(tree)
@@ -74,10 +81,11 @@ class Engine:
         self.runners = [runners[uid] for uid in sorted(runners)]
         self.timers = [r for r in self.runners if isinstance(r, TimerRunner)]
         self._names = {node.uid: node.name for node in tree.nodes}
+        self.observing = observe
         if observe:
             self.machine.observing = True
             for runner in self.runners:
-                runner.observe()
+                runner.observe(starts)
 
     def _build(self, node: Node, runners: dict[int, Runner]) -> Runner:
         children = [self._build(child, runners) for child in node.children]
@@ -132,7 +140,8 @@ class Engine:
                 m.status[root.uid] = 0
         finally:
             m.leaves = None
-        result = TickResult(_STATUSES[status], tuple(passes), self._names, tuple(m.returned), tuple(m.halted))
+        result = TickResult(_STATUSES[status], tuple(passes), self._names, tuple(m.returned), tuple(m.halted),
+                            tuple(m.started), tuple(m.leaf_starts), self.observing)
         return self._save(state.ticks + 1), result
 
     def halt_tree(self, state: TreeState, leaves: Leaves) -> tuple[TreeState, tuple[LeafEvent, ...]]:
@@ -176,6 +185,8 @@ class Engine:
         m.events.clear()
         m.returned.clear()
         m.halted.clear()
+        m.started.clear()
+        m.leaf_starts.clear()
         m.leaves = leaves
         return m
 

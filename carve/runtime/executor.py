@@ -6,6 +6,12 @@ the pure step function, and tell every observer (trace writer, monitors) what ha
 A stop request (Ctrl-C, a monitor asking to halt) ends the loop after the current tick
 and halts the whole tree, so every RUNNING skill is told to stop; how long a halt may
 wait for a skill's acknowledgement is the leaves' business (their ``timeout_s``).
+
+The tick is computed once: observers that need to know what every node did (the
+runtime monitors) read it from the executor's own engine, which then observes
+(``observe``, or an observer with a true ``observes_nodes``). Leaves with a
+``begin_tick()`` and ``end_tick()`` (skill leaves, which keep their targets' blackboard
+properties for one root tick) are told when each root tick starts and ends.
 """
 
 from __future__ import annotations
@@ -39,7 +45,10 @@ class TickRecord:
 
 class TickObserver(Protocol):
     """Told about each tick. Hooks run on the executor's thread, in order, after the
-    tick; they must not tick or halt the tree (ask for it with ``executor.request_stop``)."""
+    tick; they must not tick or halt the tree (ask for it with ``executor.request_stop``).
+
+    An observer whose ``observes_nodes`` attribute is true gets records of an observing
+    engine (``record.result.returned``, ``halted``, ``started``, ``leaf_starts``)."""
 
     def on_tick(self, record: TickRecord) -> None: ...
 
@@ -63,6 +72,7 @@ class Executor:
     ``advance_world(dt_s)`` is called before every tick but the first with the time
     since the previous tick, in [s]: the hook a simulator uses to stay in lock-step.
     ``initial_entries`` are root-blackboard entries set before the first tick.
+    ``observe``: the engine records what every node did (see :class:`TickObserver`).
     """
 
     tree: Tree
@@ -74,6 +84,7 @@ class Executor:
     max_ticks: int | None = None
     advance_world: Callable[[float], None] | None = None
     initial_entries: dict[str, Value] = field(default_factory=dict)
+    observe: bool = False
     _stop: threading.Event = field(default_factory=threading.Event, init=False)
     _stop_reason: str = field(default="", init=False)
 
@@ -83,8 +94,13 @@ class Executor:
         self._stop.set()
 
     def run(self) -> RunSummary:
-        engine = Engine(self.tree)
+        observe = self.observe or any(getattr(o, "observes_nodes", False) for o in self.observers)
+        engine = Engine(self.tree, observe=observe, starts=observe)
         state = engine.initial_state({engine.storage_key(k): v for k, v in self.initial_entries.items()})
+        begin_tick = getattr(self.leaves, "begin_tick", None)
+        end_tick = getattr(self.leaves, "end_tick", None)
+        if begin_tick is None or end_tick is None:
+            begin_tick = end_tick = None
         start_s = time.perf_counter()
         missed = 0
         tick = 0
@@ -100,7 +116,13 @@ class Executor:
                     self.advance_world(self.period_ms / 1000)
                 now_ms = self.clock.now_ms()
                 tick_start = time.perf_counter()
-                state, result = engine.step(state.with_time(now_ms), self.leaves, self.mode)
+                if begin_tick is not None:
+                    begin_tick()
+                try:
+                    state, result = engine.step(state.with_time(now_ms), self.leaves, self.mode)
+                finally:
+                    if end_tick is not None:
+                        end_tick()
                 tick += 1
                 record = TickRecord(tick, now_ms, time.perf_counter() - tick_start, result, state, not on_time)
                 for observer in self.observers:

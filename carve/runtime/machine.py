@@ -95,6 +95,10 @@ class Machine:
         self.observing = False
         self.returned: list[tuple[int, int]] = []
         self.halted: list[int] = []
+        #: With ``observing`` and starts: the nodes ticked while IDLE, and per leaf tick
+        #: event (halts aside), whether it found the leaf IDLE.
+        self.started: list[int] = []
+        self.leaf_starts: list[bool] = []
 
     def signal_wake_up(self) -> None:
         self.wake_up = True

@@ -5,7 +5,14 @@ For each tick of an external leaf, :class:`SkillLeaves` reads its ports ``server
 ``request_tick_timed(ActionID(target, resources, uid), params)``. ``params`` are
 
 1. the blackboard properties of ``target`` (``getData`` from the blackboard server,
-   skipped when the leaf's server *is* the blackboard, or the target is empty);
+   skipped when the leaf's server *is* the blackboard, or the target is empty). Between
+   :meth:`SkillLeaves.begin_tick` and :meth:`SkillLeaves.end_tick` (the executor calls
+   them around every root tick) each target is fetched once and the copy reused by the
+   next leaves of the same target, until a leaf of the blackboard itself that may write
+   (anything but a ``CheckCondition``: ``SetCondition``, ``ResetCondition``...) is
+   ticked or halted: that empties the copies, so the next leaf sees the write as the
+   blackboard has it. Writes that skill servers make to the blackboard on their own,
+   during a root tick, are seen from the next root tick on;
 2. the leaf's other ports, by name (over properties of the same name);
 3. ``_node_id``: the leaf's registration ID (``CheckCondition``).
 
@@ -30,6 +37,7 @@ from carve.runtime.machine import LeafContext
 from carve.runtime.registry import runner_factory
 from carve.runtime.state import Value
 from carve.runtime.status import Status
+from carve.skills.blackboard import CONDITION_LEAVES
 from carve.skills.faults import FaultKind, SkillFault, TickTiming
 from carve.skills.interface import BT_HALTED, FROM_WIRE, NODE_ID_PARAM, thrift, wire_name
 from carve.skills.registry import UnknownServer
@@ -72,6 +80,7 @@ class SkillLeaves:
         self.timings: deque[TickTiming] = deque(maxlen=keep)
         self._ports: dict[int, tuple[str, ...]] = {}
         self._sent: dict[int, tuple[str, Any, dict[str, str]]] = {}  # uid -> server, ActionID, params
+        self._properties: dict[str, dict[str, str]] | None = None  # target -> properties, within a root tick
 
     # -- the transport ------------------------------------------------------------------
 
@@ -94,6 +103,14 @@ class SkillLeaves:
 
     # -- Leaves -------------------------------------------------------------------------
 
+    def begin_tick(self) -> None:
+        """A root tick starts: targets' properties are fetched once until :meth:`end_tick`."""
+        self._properties = {}
+
+    def end_tick(self) -> None:
+        """The root tick is over: every leaf fetches its target's properties again."""
+        self._properties = None
+
     def tick(self, context: LeafContext) -> Status:
         node = context.node
         server = port_text(context.get_input("serverPort")).strip()
@@ -106,13 +123,13 @@ class SkillLeaves:
         action = last[1] if last is not None and (last[1].target, last[1].resources) == (target, resources) \
             else thrift.ActionID(target, resources, node.uid)
         params: dict[str, str] = {}
-        if target and self.blackboard is not None and server != self.blackboard:
-            start_ns = time.time_ns()
-            try:
-                params = dict(self._request(self.blackboard, "getData", target) or {})
-            except CallFailed as failed:
-                self._fault(failed, self.blackboard, context, "getData", start_ns)
+        if server == self.blackboard:
+            self._board_writes(node.id)
+        elif target and self.blackboard is not None:
+            fetched = self._target_properties(self.blackboard, target, context)
+            if fetched is None:
                 return Status.FAILURE
+            params = fetched
         ports = self._ports.get(node.uid)
         if ports is None:
             ports = self._ports[node.uid] = tuple(p.name for p in node.ports if p.name not in ROUTING_PORTS)
@@ -141,6 +158,8 @@ class SkillLeaves:
         if last is None:
             return
         server, action, params = last
+        if server == self.blackboard:
+            self._board_writes(context.node.id)
         start_ns = time.time_ns()
         try:
             code = self._request(server, "request_halt", action, params)
@@ -150,6 +169,28 @@ class SkillLeaves:
         if code != BT_HALTED:
             self._fault(CallFailed(FaultKind.BAD_STATUS, f"answered {wire_name(code)} to a halt", self.address(server)),
                         server, context, "halt", start_ns)
+
+    def _target_properties(self, board: str, target: str, context: LeafContext) -> dict[str, str] | None:
+        """A copy of the blackboard properties of ``target``; None (a fault recorded) without an answer."""
+        cache = self._properties
+        if cache is not None:
+            cached = cache.get(target)
+            if cached is not None:
+                return dict(cached)
+        start_ns = time.time_ns()
+        try:
+            properties = dict(self._request(board, "getData", target) or {})
+        except CallFailed as failed:
+            self._fault(failed, board, context, "getData", start_ns)
+            return None
+        if cache is not None:
+            cache[target] = dict(properties)
+        return properties
+
+    def _board_writes(self, node_id: str) -> None:
+        """A leaf of the blackboard is called: unless it only reads, the fetched properties are stale."""
+        if self._properties and CONDITION_LEAVES.get(node_id, "") is not None:
+            self._properties.clear()
 
     # -- records ------------------------------------------------------------------------
 

@@ -12,7 +12,7 @@ import contextlib
 import os
 import time
 from pathlib import Path
-from typing import Iterator, Mapping
+from typing import Any, Iterator, Mapping
 
 import pytest
 
@@ -340,10 +340,27 @@ def test_started_and_halted_are_observed_for_composites_too(tmp_path: Path) -> N
 
 
 @pytest.mark.parametrize("mode", ["once", "exactly"])
-def test_the_shadow_engine_reaches_the_executors_state_in_both_tick_modes(tmp_path: Path, mode: str) -> None:
+def test_the_monitors_follow_the_executors_engine_in_both_tick_modes(tmp_path: Path, mode: str) -> None:
     from carve.runtime.machine import TickMode
 
     body = """<Sequence><RetryUntilSuccessful num_attempts="3"><GoTo name="go" target="kitchen"/>
       </RetryUntilSuccessful><Grasp name="grasp" target="bottle" resources="right_arm"/></Sequence>"""
     steps, _ = run(tmp_path, body, "go: R, F, R, S\ngrasp: R, S", mode=TickMode(mode))
     assert steps[-1].root == "SUCCESS"
+
+
+def test_each_root_tick_is_computed_once_the_monitors_read_the_executors_engine(tmp_path: Path,
+                                                                                monkeypatch: pytest.MonkeyPatch) -> None:
+    from carve.runtime.engine import Engine
+
+    steps_by_engine: dict[int, int] = {}
+    step = Engine.step
+
+    def counting_step(self: Engine, *args: Any, **kwargs: Any) -> Any:
+        steps_by_engine[id(self)] = steps_by_engine.get(id(self), 0) + 1
+        return step(self, *args, **kwargs)
+
+    monkeypatch.setattr(Engine, "step", counting_step)
+    steps, _ = run(tmp_path, FETCH, "go: R, R, S\ngrasp: R, S")
+    assert steps[-1].root == "SUCCESS" and list(steps_by_engine.values()) == [4]
+    assert [(c.uid, c.outcome) for c in steps[3].leaves] == [(2, "S"), (3, "R")]

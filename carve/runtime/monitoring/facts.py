@@ -1,14 +1,16 @@
-"""What a root tick did, node by node: recorded leaf answers, replayed on an observing engine.
+"""What a root tick did, node by node: read from the executor's observing engine.
 
-The executor ticks the tree with the real leaves. :class:`RecordingLeaves` sits between
-the two and records, in order, each leaf's answer (and the outputs it wrote) and each
-halt, with its wall time. After the tick, :class:`Shadow` replays those answers on its
-own observing :class:`~carve.runtime.engine.Engine` from the same state: the step
-function is pure, so it goes through the very same states, and on the way it learns
-what the executor's engine does not record: every node's returns, the halts of RUNNING
-nodes, and which nodes were ticked while IDLE (``started``). The replayed state must
-equal the executor's; if it does not, something was not deterministic and the shadow
-says so (:class:`ShadowDiverged`).
+The executor ticks the tree with the real leaves on an observing
+:class:`~carve.runtime.engine.Engine` (the monitors ask for one), so each root tick's
+:class:`~carve.runtime.engine.TickResult` already says what the step function did
+beyond the leaf events: every node's returns, the halts of RUNNING nodes, and which
+nodes were ticked while IDLE (``started``). :class:`RecordingLeaves` sits between the
+executor and the leaves and records, in order, each leaf call with its wall time;
+:func:`observed_facts` puts the two together as the tick's :class:`TickFacts` (the
+calls must be the result's leaf events, one for one, or :class:`FactsMismatch`).
+
+The halt of the whole tree at the end of a run is not a root tick: :class:`Shadow`
+replays its recorded halts on an observing engine of its own, from the state before it.
 """
 
 from __future__ import annotations
@@ -17,18 +19,17 @@ import time
 from dataclasses import dataclass
 from typing import Callable, Mapping
 
-from carve.model.ir import Node, Tree
+from carve.model.ir import Tree
 from carve.runtime.engine import Engine, TickResult
-from carve.runtime.machine import LeafContext, Leaves, TickMode
+from carve.runtime.machine import HALTED, LeafContext, Leaves
 from carve.runtime.state import TreeState, Value
 from carve.runtime.status import IDLE, Status
 
 _LETTER = {Status.SUCCESS: "S", Status.FAILURE: "F", Status.RUNNING: "R"}
-_STATUS = {"S": Status.SUCCESS, "F": Status.FAILURE, "R": Status.RUNNING}
 
 
-class ShadowDiverged(RuntimeError):
-    """The replayed tick did not reach the executor's state."""
+class FactsMismatch(RuntimeError):
+    """The recorded leaf calls are not the leaf events of the tick (or the engine did not observe)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -37,7 +38,6 @@ class Answer:
 
     uid: int
     outcome: str
-    outputs: tuple[tuple[str, Value], ...] = ()  # ports the leaf wrote, in order
     seconds: float = 0.0  # wall time of the call [s]
 
 
@@ -91,63 +91,40 @@ def initial_facts(state: TreeState) -> TickFacts:
     return TickFacts(0, state.now_ms, IDLE, state, state, (), (), {}, frozenset(), frozenset())
 
 
-class _RecordingContext:
-    """A leaf's context that also records the outputs the leaf writes."""
-
-    __slots__ = ("_inner", "outputs")
-
-    def __init__(self, inner: LeafContext) -> None:
-        self._inner = inner
-        self.outputs: list[tuple[str, Value]] = []
-
-    @property
-    def node(self) -> Node:
-        return self._inner.node
-
-    @property
-    def now_ms(self) -> int:
-        return self._inner.now_ms
-
-    def get_input(self, port: str) -> Value | None:
-        return self._inner.get_input(port)
-
-    def set_output(self, port: str, value: Value) -> None:
-        self._inner.set_output(port, value)
-        self.outputs.append((port, value))
-
-
 class RecordingLeaves:
-    """The executor's ``Leaves``: forwards to ``inner`` and records every call in order.
+    """The executor's ``Leaves``: forwards to ``inner`` and records every call in order, with its wall time.
 
-    Only a leaf with a port bound to a blackboard entry can write one, so only such a
-    leaf gets a context that records its outputs (the others cost one dict lookup).
+    ``begin_tick``/``end_tick`` are passed on to ``inner`` when it has them.
     """
 
     def __init__(self, inner: Leaves, clock: Callable[[], float] = time.perf_counter) -> None:
         self.inner = inner
         self._clock = clock
         self._answers: list[Answer] = []
-        self._writes: dict[int, bool] = {}  # uid -> the leaf has a port bound to an entry (it may write)
+        self._begin: Callable[[], None] | None = getattr(inner, "begin_tick", None)
+        self._end: Callable[[], None] | None = getattr(inner, "end_tick", None)
+
+    def begin_tick(self) -> None:
+        if self._begin is not None:
+            self._begin()
+
+    def end_tick(self) -> None:
+        if self._end is not None:
+            self._end()
 
     def tick(self, context: LeafContext) -> Status:
-        node = context.node
-        writes = self._writes.get(node.uid)
-        if writes is None:
-            writes = self._writes[node.uid] = any(port.key is not None for port in node.ports)
-        recording = _RecordingContext(context) if writes else None
         start = self._clock()
-        status = self.inner.tick(recording if recording is not None else context)
+        status = self.inner.tick(context)
         seconds = self._clock() - start
         letter = _LETTER.get(status)
         if letter is not None:  # anything else: the engine raises a TickError at the leaf
-            outputs = tuple(recording.outputs) if recording is not None else ()
-            self._answers.append(Answer(node.uid, letter, outputs, seconds))
+            self._answers.append(Answer(context.node.uid, letter, seconds))
         return status
 
     def halt(self, context: LeafContext) -> None:
         start = self._clock()
         self.inner.halt(context)
-        self._answers.append(Answer(context.node.uid, "H", (), self._clock() - start))
+        self._answers.append(Answer(context.node.uid, "H", self._clock() - start))
 
     def take(self) -> list[Answer]:
         """The calls since the last ``take``, oldest first."""
@@ -155,97 +132,73 @@ class RecordingLeaves:
         return answers
 
 
-class _Replay:
-    """Leaves answering recorded calls, noting whether each tick found its leaf IDLE."""
+def observed_facts(tick: int, before: TreeState, after: TreeState, result: TickResult,
+                   answers: list[Answer]) -> TickFacts:
+    """Root tick ``tick`` from ``before`` (its clock set) to ``after``, as an observing engine saw it."""
+    if not result.observed:
+        raise FactsMismatch(f"tick {tick}: the executor's engine did not observe the nodes "
+                            "(Executor(observe=True), or an observer with observes_nodes)")
+    events = [event for events in result.raw_passes for event in events]
+    if len(events) != len(answers):
+        raise FactsMismatch(f"tick {tick}: {len(answers)} leaf calls were recorded for {len(events)} leaf events")
+    calls: list[LeafCall] = []
+    starts = iter(result.leaf_starts)
+    for (uid, code), answer in zip(events, answers):
+        outcome = _OUTCOMES[code]
+        if answer.uid != uid or answer.outcome != outcome:
+            raise FactsMismatch(f"tick {tick}: the leaf event {uid}:{outcome} was recorded as "
+                                f"{answer.uid}:{answer.outcome}")
+        calls.append(LeafCall(uid, outcome, code != HALTED and next(starts), answer.seconds))
+    returned = dict(result.returned)
+    passes = tuple(tuple((uid, _OUTCOMES[code]) for uid, code in events) for events in result.raw_passes)
+    return TickFacts(tick, before.now_ms, int(result.status), before, after, tuple(calls), passes, returned,
+                     frozenset(result.halted), frozenset(result.started))
 
-    def __init__(self, answers: list[Answer], status: list[int]) -> None:
+
+class _HaltReplay:
+    """Leaves answering the recorded halts of a halt of the whole tree."""
+
+    def __init__(self, answers: list[Answer]) -> None:
         self.answers = answers
         self.position = 0
-        self.status = status
         self.calls: list[LeafCall] = []
 
-    def _next(self, uid: int, kind: str) -> Answer:
-        if self.position >= len(self.answers):
-            raise ShadowDiverged(f"the replay {kind}s leaf {uid}, which the recorded tick did not")
-        answer = self.answers[self.position]
-        self.position += 1
-        if answer.uid != uid or (answer.outcome == "H") != (kind == "halt"):
-            raise ShadowDiverged(f"the replay {kind}s leaf {uid}; the recorded call was leaf {answer.uid} "
-                                 f"({answer.outcome})")
-        return answer
-
     def tick(self, context: LeafContext) -> Status:
-        uid = context.node.uid
-        started = self.status[uid] == IDLE
-        answer = self._next(uid, "tick")
-        for port, value in answer.outputs:
-            context.set_output(port, value)
-        self.calls.append(LeafCall(uid, answer.outcome, started, answer.seconds))
-        return _STATUS[answer.outcome]
+        raise FactsMismatch(f"the halt of the tree ticks leaf {context.node.uid}")
 
     def halt(self, context: LeafContext) -> None:
-        answer = self._next(context.node.uid, "halt")
-        self.calls.append(LeafCall(answer.uid, "H", False, answer.seconds))
+        uid = context.node.uid
+        if self.position >= len(self.answers):
+            raise FactsMismatch(f"the replayed halt halts leaf {uid}, which the recorded halt did not")
+        answer = self.answers[self.position]
+        self.position += 1
+        if answer.uid != uid or answer.outcome != "H":
+            raise FactsMismatch(f"the replayed halt halts leaf {uid}; the recorded call was leaf {answer.uid} "
+                                f"({answer.outcome})")
+        self.calls.append(LeafCall(uid, "H", False, answer.seconds))
 
 
 class Shadow:
-    """An observing engine of ``tree`` that replays recorded ticks (see the module's docstring)."""
+    """An observing engine of ``tree`` for what is not a root tick: initial states, and the halt of the tree."""
 
-    def __init__(self, tree: Tree, mode: TickMode = TickMode.ONCE) -> None:
+    def __init__(self, tree: Tree) -> None:
         self.tree = tree
-        self.mode = mode
         self.engine = Engine(tree, observe=True)
-        self._started: list[int] = []
-        status = self.engine.machine.status
-        started = self._started
-        for runner in self.engine.runners:  # record the nodes ticked while IDLE
-            inner = runner.execute
-
-            def execute(inner: Callable[[], int] = inner, uid: int = runner.uid) -> int:
-                if status[uid] == IDLE:
-                    started.append(uid)
-                return inner()
-
-            runner.execute = execute
 
     def initial_state(self, entries: Mapping[str, Value]) -> TreeState:
         """The executor's initial state for these root-blackboard ``entries`` (names, not storage keys)."""
         return self.engine.initial_state({self.engine.storage_key(k): v for k, v in entries.items()})
 
-    def step(self, tick: int, before: TreeState, answers: list[Answer], expected: TreeState) -> TickFacts:
-        """Replay root tick ``tick`` from ``before`` (its clock already set); must reach ``expected``."""
-        replay = _Replay(answers, self.engine.machine.status)
-        self._started.clear()
-        after, result = self.engine.step(before, replay, self.mode)
-        self._check(replay, after, expected, f"tick {tick}")
-        return self._facts(tick, before.now_ms, int(result.status), before, after, replay, result, False)
-
     def halt(self, tick: int, before: TreeState, answers: list[Answer]) -> TickFacts:
         """Replay the halt of the whole tree that followed tick ``tick - 1``."""
-        replay = _Replay(answers, self.engine.machine.status)
-        self._started.clear()
+        replay = _HaltReplay(answers)
         after, events = self.engine.halt_tree(before, replay)
         if replay.position != len(answers):
-            raise ShadowDiverged(f"the halt after tick {tick - 1} made calls the replay did not")
+            raise FactsMismatch(f"the halt after tick {tick - 1} made calls the replay did not")
         passes = (tuple((event.uid, event.outcome) for event in events),) if events else ()
         halted = frozenset(call.uid for call in replay.calls)
         return TickFacts(tick, before.now_ms, IDLE, before, after, tuple(replay.calls), passes, {}, halted,
                          frozenset(), True)
 
-    def _check(self, replay: _Replay, after: TreeState, expected: TreeState, what: str) -> None:
-        if replay.position != len(replay.answers):
-            raise ShadowDiverged(f"{what}: the replay made fewer leaf calls than the executor")
-        if after != expected:
-            raise ShadowDiverged(f"{what}: the replay reached another state than the executor")
 
-    def _facts(self, tick: int, time_ms: int, root: int, before: TreeState, after: TreeState, replay: _Replay,
-               result: TickResult, is_halt: bool) -> TickFacts:
-        returned: dict[int, int] = {}
-        for uid, status in result.returned:
-            returned[uid] = status
-        passes = tuple(tuple((uid, _OUTCOMES[code]) for uid, code in events) for events in result.raw_passes)
-        return TickFacts(tick, time_ms, root, before, after, tuple(replay.calls), passes, returned,
-                         frozenset(result.halted), frozenset(self._started), is_halt)
-
-
-_OUTCOMES = {int(Status.SUCCESS): "S", int(Status.FAILURE): "F", int(Status.RUNNING): "R", -1: "H"}
+_OUTCOMES = {int(Status.SUCCESS): "S", int(Status.FAILURE): "F", int(Status.RUNNING): "R", HALTED: "H"}

@@ -6,9 +6,10 @@ tick it
 1. observes the world at the start of the tick (``before_tick``, called by the run's
    ``advance_world`` hook once the robot has moved on; for the first tick, the initial
    observation);
-2. after the tick, replays the recorded leaf calls on its shadow engine to learn what
-   each node did (:mod:`.facts`), observes the world again, takes the skill leaves'
-   tick timings and faults;
+2. after the tick, reads what each node did from the executor's observing engine and
+   the recorded leaf calls (:mod:`.facts`; ``observes_nodes`` asks the executor for
+   it, so the tick is computed once), observes the world again, takes the skill
+   leaves' tick timings and faults;
 3. runs the monitors: contracts (:mod:`.contracts`), the world's frame
    (:mod:`.world`), tick propagation (:mod:`.propagation`), the period of the executor,
    and the properties (:mod:`.properties`);
@@ -16,8 +17,8 @@ tick it
    counterexamples, every monitor's record included) to ``on_step``, and the tick's new
    violations to ``on_violation`` (which may ask the executor to stop).
 
-When the executor halts the tree at the end (a stop, or ``max_ticks``), the halt becomes
-one more step, ``tick`` = last tick + 1, root ``IDLE``, one pass of ``H`` events: the
+When the executor halts the tree at the end (a stop, or ``max_ticks``), the halt (replayed
+on the monitor's own engine, :class:`~.facts.Shadow`) becomes one more step, ``tick`` = last tick + 1, root ``IDLE``, one pass of ``H`` events: the
 contract and world monitors check it; the property monitors, which read root ticks, do
 not.
 """
@@ -36,7 +37,7 @@ from carve.runtime.executor import TickRecord
 from carve.runtime.machine import LeafEvent, TickMode
 from carve.runtime.monitoring.contracts import ContractMonitors, ContractReport, Worlds
 from carve.runtime.monitoring.expressions import Evaluator
-from carve.runtime.monitoring.facts import RecordingLeaves, Shadow, TickFacts, initial_facts
+from carve.runtime.monitoring.facts import RecordingLeaves, Shadow, TickFacts, initial_facts, observed_facts
 from carve.runtime.monitoring.properties import PropertyMonitors, RunView, resource_conflicts
 from carve.runtime.monitoring.propagation import PropagationMonitors
 from carve.runtime.monitoring.verdicts import Board, Violation
@@ -86,6 +87,9 @@ class RunMonitor:
     faults; ``observer`` the world variables (None: no world is observed).
     """
 
+    #: The executor's engine must observe every node (see :class:`~carve.runtime.executor.TickObserver`).
+    observes_nodes = True
+
     def __init__(self, tree: Tree, bound: BoundModel | None, properties: Sequence[Property],
                  recording: RecordingLeaves, skills: SkillRecords | None, observer: WorldObserver | None,
                  settings: MonitorSettings, *, servers: Sequence[str] = (),
@@ -101,7 +105,7 @@ class RunMonitor:
         self.settings = settings
         self.on_step = on_step
         self.on_violation = on_violation
-        self.shadow = Shadow(tree, settings.mode)
+        self.shadow = Shadow(tree)
         self.board = Board(tree)
         self.properties = PropertyMonitors(tree, bound, properties, self.board) if bound is not None else None
         self.evaluator = Evaluator(tree, bound or BoundModel(World(()), (), ()), self.shadow.engine.storage_key)
@@ -169,7 +173,7 @@ class RunMonitor:
 
     def on_tick(self, record: TickRecord) -> None:
         before = self.state.with_time(record.time_ms)
-        facts = self.shadow.step(record.tick, before, self.recording.take(), record.state)
+        facts = observed_facts(record.tick, before, record.state, record.result, self.recording.take())
         self.state = facts.after
         self.last_tick = record.tick
         previous = self.world

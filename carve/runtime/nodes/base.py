@@ -98,8 +98,9 @@ class Runner:
         self._pre.sort(key=lambda item: order.index(item[0]))
         self.execute: Callable[[], int] = self._execute_scripted if node.scripts else self._execute_plain
 
-    def observe(self) -> None:
-        """Record every status this node returns in ``machine.returned`` (slower)."""
+    def observe(self, starts: bool = False) -> None:
+        """Record every status this node returns in ``machine.returned`` (slower); with
+        ``starts``, also each tick that finds it IDLE in ``machine.started``."""
         inner = self.execute
         returned = self.m.returned
         uid = self.uid
@@ -109,7 +110,18 @@ class Runner:
             returned.append((uid, status))
             return status
 
-        self.execute = execute
+        if not starts:
+            self.execute = execute
+            return
+        started = self.m.started
+        node_status = self.m.status
+
+        def execute_noting_starts() -> int:
+            if node_status[uid] == IDLE:
+                started.append(uid)
+            return execute()
+
+        self.execute = execute_noting_starts
 
     def initial_memory(self) -> Hashable:
         return None

@@ -90,12 +90,18 @@ class ExternalLeafRunner(Runner):
     Its ticks and its halts while RUNNING are the events of a trace.
     """
 
-    __slots__ = ("_readers", "_defaults")
+    __slots__ = ("_readers", "_defaults", "_starts")
 
     def __init__(self, node: Node, machine: Machine, children: list[Runner], defaults: dict[str, str]) -> None:
         super().__init__(node, machine, children)
         self._defaults = defaults
         self._readers = {p.name: machine.port_reader(node, p.name) for p in node.ports}
+        self._starts: list[bool] | None = None
+
+    def observe(self, starts: bool = False) -> None:
+        super().observe(starts)
+        if starts:
+            self._starts = self.m.leaf_starts
 
     # LeafContext
     @property
@@ -125,6 +131,8 @@ class ExternalLeafRunner(Runner):
             raise TickError(f"leaf {self.node.name} returned {shown}", self.node.location,
                             expected="RUNNING, SUCCESS or FAILURE")
         self.m.events.append((self.uid, result))
+        if self._starts is not None:  # the node's status is set once the tick returns
+            self._starts.append(self.m.status[self.uid] == IDLE)
         return result
 
     def halt(self) -> None:
