@@ -127,7 +127,8 @@ def _run(args: argparse.Namespace) -> int:
         skills=args.skills, skills_config=args.skills_config, realtime=args.realtime, period_ms=args.period_ms,
         exactly=args.exactly, max_ticks=args.max_ticks or None, trace_out=args.trace_out,
         on_violation=args.on_violation, tick_bound_ms=args.tick_bound_ms, halt_bound_ms=args.halt_bound_ms,
-        timeout_s=args.timeout, quiet=args.quiet))
+        timeout_s=args.timeout, quiet=args.quiet, robot=args.robot, scene=args.scene, fault=args.fault,
+        record=args.record, plot=args.plot))
 
 
 def _show(args: argparse.Namespace) -> int:
@@ -181,7 +182,7 @@ def build_parser() -> argparse.ArgumentParser:
     skills.set_defaults(run=_skills)
 
     run = commands.add_parser("run", help="run a tree against its skills, monitoring its contracts and properties",
-                              description="Run a tree against its skills (seed skills on a kinematic robot by "
+                              description="Run a tree against its skills (seed skills on a MuJoCo robot by "
                                           "default) while runtime monitors check its contracts and properties. "
                                           "Exit code 0: the tree succeeded and no monitor was violated; 1: "
                                           "otherwise; 2: bad input.")
@@ -207,6 +208,13 @@ def build_parser() -> argparse.ArgumentParser:
                      help="how long a skill may take to acknowledge a halt in [ms] (default 500)")
     run.add_argument("--timeout", type=float, default=0.5, help="remote skills: time limit of every call in [s]")
     run.add_argument("--quiet", action="store_true", help="no line per tick, only violations and the summary")
+    run.add_argument("--robot", default="mujoco", help="the robot the seed skills drive: mujoco (default: the MuJoCo "
+                                                        "kitchen, sim/kitchen.xml) or kinematic (no physics)")
+    run.add_argument("--scene", help="the MuJoCo model (default: sim/kitchen.xml)")
+    run.add_argument("--fault", help="inject a fault into the MuJoCo world: bottle_moved, grasp_slip or base_blocked")
+    run.add_argument("--record", metavar="PATH", help="render the run offscreen: a video (.mp4, .gif) or PNG frames "
+                                                      "(a directory); with a plot (PATH with .png)")
+    run.add_argument("--plot", metavar="FILE.png", help="plot the base's path and the skills' timeline")
     run.set_defaults(run=_run)
 
     show = commands.add_parser("show", help="print a tree as an outline with uids and lines")

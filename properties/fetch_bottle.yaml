@@ -20,11 +20,11 @@ properties:
     invariant: bottle_held == (holding != nothing)
 
   - name: grasp_ends_soon
-    description: A grasp with the right arm is over within three ticks of its start.
+    description: A grasp with the right arm is over within 14 ticks (1.4 s) of its start.
     response:
       whenever: started(grasp_right)
       eventually: "!running(grasp_right)"
-      within: 3
+      within: 14
 
   - name: held_or_help
     description: Eventually the bottle is held or a person has been asked for help.
@@ -36,8 +36,8 @@ properties:
     description: Some run ends with the bottle in a gripper.
     reachable: root == SUCCESS && bottle_held
 
-  - name: ends_within_17_ticks
+  - name: ends_within_46_ticks
     description: >-
-      Worst case: a 4-tick search, a 6-tick drive, two failed 4-tick grasps (the last
+      Worst case: a 4-tick search, a 13-tick drive, two failed 15-tick grasps (the last
       ending in the tick the request for help starts), then 2 more ticks of asking.
-    termination: {within: 17}
+    termination: {within: 46}

@@ -44,6 +44,9 @@ def at_the_root(monkeypatch: pytest.MonkeyPatch) -> Iterator[None]:
 
 
 def carve(*args: str) -> tuple[int, str, str]:
+    """``carve ARGS``; ``carve run`` on the kinematic robot (the MuJoCo robot's runs: tests/sim/)."""
+    if args[:1] == ("run",) and "--robot" not in args:
+        args = (*args, "--robot", "kinematic")
     out, err = io.StringIO(), io.StringIO()
     old = sys.stdout, sys.stderr
     sys.stdout, sys.stderr = out, err
@@ -70,6 +73,7 @@ def run(tmp_path: Path, *, setup: object = None, observers: tuple[object, ...] =
         tuple[RunResult, str]:
     """One run with the Run API (for hooks); returns the result and what it printed."""
     out = io.StringIO()
+    options.setdefault("robot", "kinematic")
     the_run = Run(RunOptions(TREE, trace_out=str(tmp_path / "run.jsonl"), **options), out, out)  # type: ignore[arg-type]
     the_run.prepare()
     with the_run:

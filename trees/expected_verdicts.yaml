@@ -10,7 +10,7 @@
     grasp_ends_soon: PROVED
     held_or_help: PROVED
     mission_can_succeed: PROVED
-    ends_within_17_ticks: PROVED
+    ends_within_46_ticks: PROVED
     resource_exclusion: PROVED
     contract_preconditions: PROVED
 - tree: trees/unsafe/parallel_same_arm.xml

@@ -56,7 +56,7 @@ def test_the_fetch_bottle_properties_load_with_every_kind(fetch: tuple[Tree, Bou
         "base_still_while_grasping": PropertyKind.NEVER, "no_grasp_before_found": PropertyKind.PRECEDENCE,
         "gripper_and_flag_agree": PropertyKind.INVARIANT, "grasp_ends_soon": PropertyKind.RESPONSE,
         "held_or_help": PropertyKind.EVENTUALLY, "mission_can_succeed": PropertyKind.REACHABLE,
-        "ends_within_17_ticks": PropertyKind.TERMINATION, "resource_exclusion": PropertyKind.RESOURCE_EXCLUSION,
+        "ends_within_46_ticks": PropertyKind.TERMINATION, "resource_exclusion": PropertyKind.RESOURCE_EXCLUSION,
         "contract_preconditions": PropertyKind.PRECONDITIONS,
     }
     assert props.contracts == ("fetch_bottle.contracts.yaml",)
@@ -75,7 +75,7 @@ def test_observables_name_their_node_by_uid_after_loading(fetch: tuple[Tree, Bou
     fairness = props["held_or_help"].fairness[0]
     assert fairness.kind == "eventually_succeeds" and fairness.leaf is not None
     assert tree.node(int(fairness.leaf)).name == "ask_help"
-    assert props["ends_within_17_ticks"].within == 17 and props["grasp_ends_soon"].within == 3
+    assert props["ends_within_46_ticks"].within == 46 and props["grasp_ends_soon"].within == 14
 
 
 @pytest.mark.parametrize("xml", UNSAFE, ids=[p.stem for p in UNSAFE])

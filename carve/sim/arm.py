@@ -1,0 +1,228 @@
+"""The arm controller: a grasp as a few Cartesian moves of the gripper, by mink's differential IK.
+
+A grasp of an object with one arm (:meth:`ArmController.grasp`) is planned as:
+
+1. *reach check*: the object must be within ``reach_m`` [m] (horizontally) of the
+   shoulder and held by no gripper; else the grasp fails after ``PLAN_S`` [s];
+2. *pregrasp*: the grasp site to ``PREGRASP_M`` [m] before the object, on the
+   horizontal line from the shoulder to it, the gripper level (its x axis along that
+   line, z up), open;
+3. *approach*: to the object's centre;
+4. *close* the gripper for ``CLOSE_S`` [s];
+5. *lift* by ``LIFT_M`` [m], then wait ``SETTLE_S`` [s] (a slipping object falls out).
+
+Each move sends the target of a mink ``FrameTask`` on the grasp site along a straight
+line at a speed limit; every ``IK_PERIOD_S`` [s] one ``solve_ik`` (solver daqp) gives joint
+velocities, with every degree of freedom but the arm's six frozen (``DofFreezingTask``
+as a constraint) and the joint limits as limits; the base's and objects' state is copied
+into the IK configuration from the physics each time, the arm's from its commanded
+joint positions, which the arm's position servos follow. A move not done within
+``MOVE_TIMEOUT_S`` [s], or a grasp not over within ``GRASP_LIMIT_S`` [s], fails the grasp
+(the gripper opens, the arm stays). Whether the arm *holds* the object is for the
+physics to say (:func:`carve.sim.predicates.holds`); the grasp is over as soon as it
+does, during the lift (the arm goes on lifting).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mink
+import numpy as np
+
+from carve.sim.scene import Scene
+
+IK_PERIOD_S = 0.01
+PLAN_S = 0.1
+PREGRASP_M = 0.1
+CLOSE_S = 0.25
+OPEN_S = 0.2
+LIFT_M = 0.06
+SETTLE_S = 0.1
+REACH_SPEED_M_S = 0.9  # the gripper's speed limit toward the pregrasp pose
+APPROACH_SPEED_M_S = 0.35  # and on the final approach, the lift
+POSITION_TOLERANCE_M = 0.012
+MOVE_TIMEOUT_S = 1.0
+GRASP_LIMIT_S = 1.2  # with the seed contracts' 14 ticks for a Grasp at 10 Hz
+GRIPPER_OPEN_M = 0.0  # finger joint positions (travel toward the other finger)
+GRIPPER_CLOSED_M = 0.05
+
+
+@dataclass
+class _Move:
+    start: np.ndarray  # grasp site position [m] at the start of the move
+    goal: np.ndarray
+    rotation: np.ndarray  # 3x3 target orientation of the grasp site
+    speed_m_s: float
+    elapsed_s: float = 0.0
+
+
+class ArmController:
+    """One arm: its IK, its servos' setpoints, its gripper, the phases of a grasp."""
+
+    def __init__(self, scene: Scene, arm: str, reach_m: float) -> None:
+        self.scene = scene
+        self.arm = arm
+        self.ids = scene.arms[arm]
+        self.reach_m = reach_m
+        model = scene.model
+        self.configuration = mink.Configuration(model)
+        self.task = mink.FrameTask(f"{arm.removesuffix('_arm')}_grasp", "site", position_cost=1.0,
+                                   orientation_cost=0.3, lm_damping=1e-3)
+        frozen = [d for d in range(model.nv) if d not in self.ids.dofs]
+        self.constraints = [mink.DofFreezingTask(model, dof_indices=frozen)]
+        self.limits = [mink.ConfigurationLimit(model)]
+        # the IK configuration keeps every limited joint inside its range (a frozen joint a
+        # hair outside, as a finger pressed on an object is, would make the QP infeasible)
+        limited = [j for j in range(model.njnt) if model.jnt_limited[j] and model.jnt_type[j] in (2, 3)]
+        self._limited_qpos = np.array([model.jnt_qposadr[j] for j in limited], dtype=int)
+        self._lower = np.array([model.jnt_range[j][0] for j in limited])
+        self._upper = np.array([model.jnt_range[j][1] for j in limited])
+        self.command = np.array([scene.data.qpos[a] for a in self.ids.qpos])
+        self.phase = "idle"  # idle | plan | pregrasp | approach | close | lift | settle | open
+        self.phase_s = 0.0
+        self.grasp_s = 0.0
+        self.target_object = ""
+        self.failed = ""  # why the last grasp failed ("" if it did not)
+        self._move: _Move | None = None
+        self._ik_s = 0.0
+        self.gripper_closed = False
+
+    # -- commands -----------------------------------------------------------------------------
+
+    def busy(self) -> bool:
+        return self.phase != "idle"
+
+    def start_grasp(self, obj: str, reachable: bool, why_not: str) -> None:
+        self.target_object = obj
+        self.failed = "" if reachable else why_not
+        self.grasp_s = 0.0
+        self._enter("plan")
+
+    def open(self) -> None:
+        self._move = None
+        self.target_object = ""
+        self._set_gripper(False)
+        self._enter("open")
+
+    # -- control --------------------------------------------------------------------------------
+
+    def _enter(self, phase: str) -> None:
+        self.phase = phase
+        self.phase_s = 0.0
+
+    def _site(self) -> np.ndarray:
+        return np.array(self.scene.data.site_xpos[self.ids.grasp_site])
+
+    def _shoulder(self) -> np.ndarray:
+        return np.array(self.scene.data.xpos[self.ids.shoulder_body])
+
+    def _object(self) -> np.ndarray:
+        body = self.scene.objects[self.target_object]
+        return np.array(self.scene.data.xpos[body])
+
+    def _start_move(self, goal: np.ndarray, speed_m_s: float) -> None:
+        obj, shoulder = self._object(), self._shoulder()
+        direction = obj[:2] - shoulder[:2]
+        norm = float(np.linalg.norm(direction))
+        a = np.array([direction[0] / norm, direction[1] / norm, 0.0]) if norm > 1e-9 else np.array([1.0, 0.0, 0.0])
+        z = np.array([0.0, 0.0, 1.0])
+        rotation = np.column_stack([a, np.cross(z, a), z])
+        self._move = _Move(self._site(), goal, rotation, speed_m_s)
+
+    def _approach_direction(self) -> np.ndarray:
+        obj, shoulder = self._object(), self._shoulder()
+        d = obj[:2] - shoulder[:2]
+        d = d / max(float(np.linalg.norm(d)), 1e-9)
+        return np.array([d[0], d[1], 0.0])
+
+    def step(self, dt_s: float) -> None:
+        """One physics step of ``dt_s`` [s]: phases, IK at its period, servo setpoints."""
+        self.phase_s += dt_s
+        self.grasp_s += dt_s
+        phase = self.phase
+        if phase in ("pregrasp", "approach", "close", "lift", "settle") and self.grasp_s > GRASP_LIMIT_S:
+            self.failed = f"the grasp was not over within {GRASP_LIMIT_S} s"
+            self._move = None
+            self._set_gripper(False)
+            self._enter("idle")
+        elif phase == "plan" and self.phase_s >= PLAN_S:
+            if self.failed:
+                self._enter("idle")
+            else:
+                self._set_gripper(False)
+                self._start_move(self._object() - PREGRASP_M * self._approach_direction(), REACH_SPEED_M_S)
+                self._enter("pregrasp")
+        elif phase in ("pregrasp", "approach", "lift"):
+            if self._move_done():
+                if phase == "pregrasp":
+                    self._start_move(self._object(), APPROACH_SPEED_M_S)
+                    self._enter("approach")
+                elif phase == "approach":
+                    self._set_gripper(True)
+                    self._enter("close")
+                else:
+                    self._enter("settle")
+            elif self.phase_s > MOVE_TIMEOUT_S:
+                self.failed = f"the gripper did not get to its {phase} pose within {MOVE_TIMEOUT_S} s"
+                self._move = None
+                self._set_gripper(False)
+                self._enter("idle")
+        elif phase == "close" and self.phase_s >= CLOSE_S:
+            assert self._move is not None
+            self._move = _Move(self._site(), self._move.goal + np.array([0.0, 0.0, LIFT_M]), self._move.rotation,
+                               APPROACH_SPEED_M_S)
+            self._enter("lift")
+        elif phase == "settle" and self.phase_s >= SETTLE_S:
+            self._enter("idle")
+        elif phase == "open" and self.phase_s >= OPEN_S:
+            self._enter("idle")
+        self._ik_s += dt_s
+        if self._move is not None and self._ik_s >= IK_PERIOD_S - 1e-9:
+            self._track(self._ik_s)
+            self._ik_s = 0.0
+        ctrl = self.scene.data.ctrl
+        for act, q in zip(self.ids.actuators, self.command):
+            ctrl[act] = q
+
+    def _move_target(self) -> np.ndarray:
+        move = self._move
+        assert move is not None
+        length = float(np.linalg.norm(move.goal - move.start))
+        s = 1.0 if length < 1e-9 else min(1.0, move.elapsed_s * move.speed_m_s / length)
+        return np.asarray(move.start + s * (move.goal - move.start))
+
+    def _move_done(self) -> bool:
+        move = self._move
+        if move is None:
+            return True
+        length = float(np.linalg.norm(move.goal - move.start))
+        at_end = length < 1e-9 or move.elapsed_s * move.speed_m_s >= length
+        return at_end and float(np.linalg.norm(self._site() - move.goal)) <= POSITION_TOLERANCE_M
+
+    def _track(self, dt_s: float) -> None:
+        move = self._move
+        assert move is not None
+        move.elapsed_s += dt_s
+        q = np.array(self.scene.data.qpos)
+        for adr, value in zip(self.ids.qpos, self.command):
+            q[adr] = value
+        q[self._limited_qpos] = np.clip(q[self._limited_qpos], self._lower, self._upper)
+        self.configuration.update(q)
+        self.task.set_target(mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(move.rotation),
+                                                                    self._move_target()))
+        velocity = mink.solve_ik(self.configuration, [self.task], IK_PERIOD_S, "daqp", damping=1e-3,
+                                 limits=self.limits, constraints=self.constraints)
+        step = np.array([velocity[d] for d in self.ids.dofs]) * dt_s
+        self.command = np.clip(self.command + step, self.ids.lower_rad, self.ids.upper_rad)
+
+    def _set_gripper(self, closed: bool) -> None:
+        self.gripper_closed = closed
+        ctrl = self.scene.data.ctrl
+        for act in self.ids.finger_actuators:
+            ctrl[act] = GRIPPER_CLOSED_M if closed else GRIPPER_OPEN_M
+
+
+def horizontal_distance_m(a: np.ndarray, b: np.ndarray) -> float:
+    return math.hypot(float(a[0] - b[0]), float(a[1] - b[1]))
