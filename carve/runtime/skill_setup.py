@@ -5,10 +5,9 @@ a tree meets the same skill classes either way. Server arguments that are the te
 ``"${robot}"`` get the run's robot: the robot object in-process, the ``host:port`` of a
 robot service (:func:`carve.skills.seed.remote.serve_robot`) that this process runs
 for remote skills. The blackboard server of the configuration is replaced or added
-with the run's blackboard file. Remote servers are in carve's process group: a Ctrl-C
-typed at the terminal reaches them too and they stop at once (``carve skills serve``
-stops on SIGINT), so the halts that follow fail, as faults; ``kill -INT`` of carve's
-process alone halts them properly.
+with the run's blackboard file. Remote servers run in sessions of their own
+(:mod:`carve.skills.serve`): a Ctrl-C typed at the terminal reaches carve only, which
+halts the tree (the halts acknowledged) before it stops the servers.
 """
 
 from __future__ import annotations

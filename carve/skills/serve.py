@@ -20,6 +20,11 @@ so nothing of this process is shared), binds its port, registers its name with t
 name service and serves until SIGTERM/SIGINT, or until this process is gone (even
 killed with SIGKILL). Stopping this process stops them all: SIGTERM, a bounded join,
 then SIGKILL for any that did not stop.
+
+Each server process starts a session of its own (``os.setsid``, with SIGINT blocked
+from its spawn until then), so a Ctrl-C typed at the terminal reaches this process
+only: it decides when the servers stop. ``carve run --skills remote`` relies on it to
+halt the running skills, and have the halts acknowledged, before it stops the servers.
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import multiprocessing
+import os
 import signal
 import sys
 import threading
@@ -209,7 +215,7 @@ class Serving:
             for spec in self.config.servers:
                 process = context.Process(target=_serve_one, name=f"carve skill {spec.name}", args=(
                     spec.name, spec.class_path, spec.port, spec.args, self.config.host, self.nameserver))
-                process.start()
+                _start_without_sigint(process)
                 self.processes[spec.name] = process
             self._wait_until_registered()
         except BaseException:
@@ -269,8 +275,29 @@ class Serving:
         self.stop()
 
 
+def _start_without_sigint(process: BaseProcess) -> None:
+    """Starts ``process`` with SIGINT blocked, as it stays until it has left our process group.
+
+    A Ctrl-C meanwhile waits, here, until the start returns; in the new process it is dropped.
+    """
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        process.start()
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
+def _leave_the_terminals_process_group() -> None:
+    """In a server process (SIGINT blocked): a session of its own, so a Ctrl-C at the terminal
+    reaches ``carve`` only; a Ctrl-C that came while it was still in the group is dropped."""
+    os.setsid()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # discards a pending SIGINT
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
 def _serve_one(name: str, class_path: str, port: int, args: dict[str, Any], host: str, nameserver: Address) -> None:
     """A server process: serve ``class_path`` as ``name`` until SIGTERM/SIGINT."""
+    _leave_the_terminals_process_group()
     stop = threading.Event()
 
     def on_signal(signum: int, frame: FrameType | None) -> None:

@@ -74,6 +74,22 @@ class Walk(AsyncTickServer):
         self.halted.append(action)
 
 
+class Endless(AsyncTickServer):
+    """Asynchronous, runs until halted; each halt appends the action's target to the file ``log``."""
+
+    def __init__(self, log: str) -> None:
+        super().__init__()
+        self.log = log
+
+    def on_running(self, action: Action, params: Params, stop: threading.Event) -> Status:
+        stop.wait()
+        return Status.FAILURE
+
+    def on_halted(self, action: Action, params: Params) -> None:
+        with open(self.log, "a", encoding="utf-8") as log:
+            log.write(f"halted {action.target}\n")
+
+
 class Stubborn(AsyncTickServer):
     """Asynchronous, ignores the stop flag for ``duration_s``."""
 
