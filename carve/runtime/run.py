@@ -8,14 +8,21 @@ On embedded defaults nothing is started by hand: ``carve run trees/fetch_bottle.
    current directory or beside the tree's directory) with their contracts, and its skills
    configuration (``--skills-config``, else ``<tree>.skills.yaml`` next to the tree, else
    the seed skills, ``carve/skills/seed/skills.yaml``);
-2. makes the kinematic robot of the blackboard's world and starts the skills on it:
-   in-process (``--skills local``, the default) or one process per server over Thrift
-   (``--skills remote``; the robot stays here, behind a robot service);
+2. makes the robot of the blackboard's world (``--robot mujoco``, the default: the
+   MuJoCo kitchen of ``sim/kitchen.xml`` or ``--scene``, :mod:`carve.sim`; ``--robot
+   kinematic``: the kinematic robot, no physics) and starts the skills on it: in-process
+   (``--skills local``, the default) or one process per server over Thrift (``--skills
+   remote``; the robot stays here, behind a robot service);
 3. ticks the tree every ``--period-ms`` [ms] on simulated time in lock-step with the
    robot (``--realtime``: on the wall clock), with every runtime monitor
    (:mod:`carve.runtime.monitoring`) after every tick;
 4. writes the run's trace (JSON lines, the schema of counterexamples, flushed every tick)
    to ``--trace-out`` (default ``<tree stem>.run.jsonl``) and ends with a summary.
+
+With the MuJoCo robot, ``--fault`` injects a fault (:mod:`carve.sim.faults`),
+``--record`` writes a video (``.mp4``, ``.gif``) or PNG frames (a directory) rendered
+offscreen, and ``--plot`` (default with ``--record``: the recording's path with
+``.png``) the base's path and the skills' timeline.
 
 ``--on-violation`` says what a violated monitor does: ``log`` (report it and go on),
 ``halt`` (stop: the executor halts the tree, every running skill is told to stop and its
@@ -38,7 +45,7 @@ import importlib.resources
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, Callable, Sequence
+from typing import IO, TYPE_CHECKING, Callable, Sequence
 
 from carve.errors import CarveError
 from carve.model.contracts import BoundModel
@@ -58,7 +65,12 @@ from carve.runtime.trace import Trace, TraceStep, TraceWriter, format_step
 from carve.skills.blackboard import load_ini
 from carve.skills.serve import ServeConfig, load_config
 
+if TYPE_CHECKING:
+    from carve.sim.record import Recorder
+    from carve.sim.robot import MujocoRobot
+
 POLICIES = ("log", "halt", "fail")
+ROBOTS = ("mujoco", "kinematic")
 DEFAULT_MAX_TICKS = 1000
 
 
@@ -82,6 +94,11 @@ class RunOptions:
     halt_bound_ms: float = 500.0
     timeout_s: float = 0.5  # every remote call
     quiet: bool = False  # no line per tick
+    robot: str = "mujoco"  # or "kinematic"
+    scene: str | None = None  # the MuJoCo model (default sim/kitchen.xml)
+    fault: str | None = None  # a fault of the MuJoCo world (carve.sim.faults.FAULTS)
+    record: str | None = None  # video (.mp4, .gif) or a directory for PNG frames
+    plot: str | None = None  # base path and skills timeline (.png); default with record: <record>.png
 
 
 @dataclass
@@ -132,6 +149,18 @@ class Run:
             raise CarveError("--period-ms must be positive", found=str(options.period_ms))
         if options.max_ticks is not None and options.max_ticks < 0:
             raise CarveError("--max-ticks must be positive (0: no limit)", found=str(options.max_ticks))
+        if options.robot not in ROBOTS:
+            raise CarveError(f"unknown --robot '{options.robot}'", found=options.robot, choices=ROBOTS)
+        if options.robot != "mujoco":
+            for flag, value in (("--fault", options.fault), ("--record", options.record), ("--plot", options.plot),
+                                ("--scene", options.scene)):
+                if value is not None:
+                    raise CarveError(f"{flag} needs the MuJoCo robot", expected="--robot mujoco",
+                                     found=f"--robot {options.robot}")
+        if options.fault is not None:
+            from carve.sim.faults import check_fault
+
+            check_fault(options.fault)
         self.options = options
         self.out = out or sys.stdout
         self.err = err or sys.stderr
@@ -169,13 +198,19 @@ class Run:
         self.blackboard_path = board
         self.config = with_blackboard(config, board.resolve() if board is not None else None)
         self.contents = load_ini(board) if board is not None else {}
-        self.robot: KinematicRobot | None = None
+        self.robot: KinematicRobot | MujocoRobot | None = None
         if uses_robot(self.config):
             if board is None:
-                raise CarveError(f"no blackboard file for {options.tree}: the kinematic robot's world (places, "
+                raise CarveError(f"no blackboard file for {options.tree}: the robot's world (places, "
                                  "objects, parameters) is read from it",
                                  expected=f"--blackboard FILE.ini, or {Path(options.tree).with_suffix('.ini')}")
-            self.robot = KinematicRobot(seed_world(self.contents, str(board)))
+            world = seed_world(self.contents, str(board))
+            if options.robot == "kinematic":
+                self.robot = KinematicRobot(world)
+            else:
+                from carve.sim.robot import MujocoRobot
+
+                self.robot = MujocoRobot(world, Path(options.scene) if options.scene else None, options.fault)
         self.trace_path = options.trace_out or f"{Path(options.tree).stem}.run.jsonl"
 
     # -- skills -------------------------------------------------------------------------------
@@ -205,6 +240,12 @@ class Run:
         if self.robot is None:
             return None
         assert self.skills is not None
+        if self.options.robot == "mujoco":
+            from carve.sim.observers import PhysicsObserver
+            from carve.sim.robot import MujocoRobot
+
+            assert isinstance(self.robot, MujocoRobot)
+            return PhysicsObserver(self.robot, self.skills.blackboard(), boolean_flags(self.contents))
         return SeedObserver(self.robot, self.robot.world, self.skills.blackboard(), boolean_flags(self.contents))
 
     def execute(self) -> RunResult:
@@ -241,6 +282,7 @@ class Run:
 
         self.executor = Executor(self.tree, recording, options.period_ms, mode, clock, [monitor, *self.observers],
                                  options.max_ticks, advance)
+        recorder = self._recorder()
         try:
             if self.setup is not None:
                 self.setup(self)
@@ -252,12 +294,41 @@ class Run:
             summary = self.executor.run()
         finally:
             writer.close()
+            if recorder is not None:
+                recorder.close()
         violations = list(monitor.board.events)
         succeeded = summary.outcome == "SUCCESS" and not monitor.board.violated()
         result = RunResult(summary, 0 if succeeded else 1, self.trace_path, list(monitor.steps), violations,
                            self._failed)
         self._print_summary(result)
+        if recorder is not None:
+            self._save_recording(recorder, result)
         return result
+
+    def _recorder(self) -> Recorder | None:
+        options = self.options
+        if options.robot != "mujoco" or (options.record is None and options.plot is None):
+            return None
+        from carve.sim.record import Recorder
+        from carve.sim.robot import MujocoRobot
+
+        assert isinstance(self.robot, MujocoRobot)
+        return Recorder(self.robot, options.record)
+
+    def _save_recording(self, recorder: Recorder, result: RunResult) -> None:
+        from carve.sim.record import plot_run
+
+        options = self.options
+        if options.record is not None:
+            print(f"recording: {recorder.save()}", file=self.out)
+        plot = options.plot or str(Path(options.record or "run").with_suffix(".png"))
+        if options.record is not None and not options.plot and Path(options.record).suffix == "":
+            plot = str(Path(options.record) / "plot.png")
+        title = f"{options.tree}: {result.summary.outcome} after {result.summary.ticks} ticks" + \
+            (f" (fault {options.fault})" if options.fault else "")
+        assert recorder.robot is self.robot
+        print(f"plot: {plot_run(plot, recorder.robot, recorder.poses, result.steps, options.period_ms / 1000, title)}",
+              file=self.out, flush=True)
 
     def _on_violation(self, events: list[Violation]) -> None:
         for event in events:
@@ -299,7 +370,8 @@ class Run:
             print("tick propagation (sent -> answered):", file=out)
             for s in stats:
                 print(f"  {s.summary()}", file=out)
-        where = f" ({self.options.skills} skills"
+        where = f" ({self.options.skills} skills, {self.options.robot} robot"
+        where += f", fault {self.options.fault}" if self.options.fault else ""
         where += f", properties {self.properties_path})" if self.properties_path else ", no properties)"
         print(f"trace: {result.trace_path}{where}", file=out)
         print(f"exit code {result.exit_code}: " + ("the tree succeeded and no monitor was violated"
