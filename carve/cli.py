@@ -103,6 +103,12 @@ def _replay(args: argparse.Namespace) -> int:
         raise CarveError("the trace does not name its properties file", expected="--properties FILE")
     tree = load_tree(trace.tree)
     bound, props = load_for_tree(properties, tree)
+    if trace.property is None:  # a run's trace (carve run --trace-out): step it through the model
+        from carve.runtime.run_replay import replay_run
+
+        replayed = replay_run(trace, System(tree, bound, TickMode(trace.mode), trace.period_ms))
+        print(replayed.message())
+        return 0 if replayed.replayed else 1
     matching = [p for p in props.properties if p.name == trace.property]
     if not matching:
         raise CarveError(f"the trace's property '{trace.property}' is not in {properties}",
