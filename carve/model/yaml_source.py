@@ -1,15 +1,22 @@
-"""YAML read with the file, line and column of every key and value.
+"""YAML read with the file, line and column of every key and value: carve's one YAML reader.
 
-carve's contracts and properties files are YAML, and every problem in them must be
-reported at its line. PyYAML's constructed Python objects forget where they came from,
-so the loaders read PyYAML's composed node graph (``yaml.compose``) instead, wrapped in
-three small immutable types: :class:`YMap`, :class:`YList` and :class:`YScalar`.
+carve's YAML files (contracts, properties, the ``carve skills serve`` configuration, the
+registry file) are read here, and every problem in them must be reported at its line.
+PyYAML's constructed Python objects forget where they came from, so the file is composed
+(``yaml.compose``) once and the node graph read in one of two ways:
 
-Keys are compared by their text as written: YAML 1.1 reads a plain ``no`` or ``on`` as a
-boolean, but ``precedence: {no: P, before: Q}`` must keep its key ``no``. Duplicate
-keys, which PyYAML accepts silently, are errors. A scalar with an unknown tag is an
-error too, because it is nearly always an expression starting with ``!`` that YAML
-took for a tag (``requires: !found``).
+- :func:`load_yaml` / :func:`parse_yaml` (contracts, properties): the nodes wrapped in
+  three small immutable types, :class:`YMap`, :class:`YList` and :class:`YScalar`, each
+  with its location and line, read with the ``as_*`` helpers;
+- :func:`load_data` (small configuration files): plain Python values, whose mappings
+  are :class:`Located` dicts remembering the line of each key (merge keys ``<<`` allowed).
+
+With the wrapped nodes, keys are compared by their text as written: YAML 1.1 reads a
+plain ``no`` or ``on`` as a boolean, but ``precedence: {no: P, before: Q}`` must keep
+its key ``no``. A scalar with an unknown tag is an error, because it is nearly always an
+expression starting with ``!`` that YAML took for a tag (``requires: !found``). With
+plain data, keys must be text. Either way duplicate keys, which PyYAML accepts
+silently, are errors.
 """
 
 from __future__ import annotations
@@ -17,7 +24,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Iterator, Union
+from typing import Any, Iterable, Iterator, Union
 
 import yaml
 from yaml.constructor import ConstructorError, SafeConstructor
@@ -115,14 +122,23 @@ class YMap:
 YNode = Union[YScalar, YList, YMap]
 
 
+def _read(path: str | os.PathLike[str], cannot_read: str) -> str:
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except OSError as error:
+        raise CarveError(f"{cannot_read}: {error.strerror or error}", SourceLocation(str(path))) from None
+
+
+def _marked(error: yaml.MarkedYAMLError, filename: str) -> SourceLocation:
+    """Where a PyYAML error points (its problem, else its context)."""
+    mark = error.problem_mark or error.context_mark
+    return SourceLocation(filename, mark.line + 1, mark.column + 1) if mark is not None else SourceLocation(filename)
+
+
 def load_yaml(path: str | os.PathLike[str]) -> YNode:
     """Read and compose a YAML file; an empty file is an empty mapping."""
     file = Path(path)
-    try:
-        text = file.read_text(encoding="utf-8")
-    except OSError as error:
-        raise CarveError(f"cannot read {file}: {error.strerror or error}", SourceLocation(str(file))) from None
-    return parse_yaml(text, str(file))
+    return parse_yaml(_read(file, f"cannot read {file}"), str(file))
 
 
 def parse_yaml(text: str, filename: str) -> YNode:
@@ -130,18 +146,91 @@ def parse_yaml(text: str, filename: str) -> YNode:
     try:
         node = yaml.compose(text, Loader=yaml.SafeLoader)
     except yaml.MarkedYAMLError as error:
-        mark = error.problem_mark or error.context_mark
-        line = mark.line + 1 if mark is not None else 0
-        column = mark.column + 1 if mark is not None else 0
+        where = _marked(error, filename)
         problem = error.problem or error.context or "invalid YAML"
         hint = " (quote an expression that contains ': ', '#', or starts with '!', '&', '*', '[' or '{')"
-        raise CarveError(f"invalid YAML: {problem}{hint}", SourceLocation(filename, line, column),
-                         source_line=lines[line - 1] if 0 < line <= len(lines) else None) from None
+        raise CarveError(f"invalid YAML: {problem}{hint}", where,
+                         source_line=lines[where.line - 1] if 0 < where.line <= len(lines) else None) from None
     except yaml.YAMLError as error:
         raise CarveError(f"invalid YAML: {error}", SourceLocation(filename)) from None
     if node is None:
         return YMap((), SourceLocation(filename, 1, 1), lines[0] if lines else "")
     return _Wrapper(filename, lines).wrap(node)
+
+
+class Located(dict[str, Any]):
+    """A mapping read by :func:`load_data`, with the line of the mapping and of each key (from 1)."""
+
+    def __init__(self, file: str, line: int) -> None:
+        super().__init__()
+        self.file = file
+        self.line = line
+        self.lines: dict[str, int] = {}
+
+    def where(self, key: str | None = None) -> SourceLocation:
+        """The location of ``key`` (of the mapping itself when None or absent)."""
+        return SourceLocation(self.file, self.lines.get(key, self.line) if key is not None else self.line)
+
+
+def load_data(path: str | os.PathLike[str]) -> Any:
+    """The document in ``path`` as plain values (None when empty); mappings are :class:`Located`.
+
+    CarveError at file:line: the file cannot be read, is not YAML, has a key that is not
+    text or a key given twice.
+    """
+    filename = str(path)
+    try:
+        node = yaml.compose(_read(path, "cannot read the file"), Loader=yaml.SafeLoader)
+        return None if node is None else _Plain(filename).value(node)
+    except yaml.MarkedYAMLError as error:
+        raise CarveError(f"not valid YAML: {error.problem or error.context}", _marked(error, filename)) from None
+    except yaml.YAMLError as error:
+        raise CarveError(f"not valid YAML: {error}", SourceLocation(filename)) from None
+
+
+class _Plain:
+    """A composed node graph as plain values, the way PyYAML's safe loader builds them."""
+
+    _MAP = "tag:yaml.org,2002:map"
+    _SEQ = "tag:yaml.org,2002:seq"
+
+    def __init__(self, filename: str) -> None:
+        self.filename = filename
+        self.constructor = SafeConstructor()
+        self.made: dict[int, Any] = {}  # id(node) -> its value, shared by the aliases of the node
+        self.making: set[int] = set()
+
+    def value(self, node: yaml.Node) -> Any:
+        key = id(node)
+        if key in self.made:
+            return self.made[key]
+        if key in self.making:
+            raise ConstructorError(None, None, "found unconstructable recursive node", node.start_mark)
+        self.making.add(key)
+        if isinstance(node, yaml.MappingNode) and node.tag == self._MAP:
+            value: Any = self.mapping(node)
+        elif isinstance(node, yaml.SequenceNode) and node.tag == self._SEQ:
+            value = [self.value(item) for item in node.value]
+        else:  # scalars, and collections with other tags
+            value = self.constructor.construct_object(node, deep=True)
+        self.making.discard(key)
+        self.made[key] = value
+        return value
+
+    def mapping(self, node: yaml.MappingNode) -> Located:
+        self.constructor.flatten_mapping(node)
+        result = Located(self.filename, node.start_mark.line + 1)
+        for key_node, value_node in node.value:
+            key = self.value(key_node)
+            line = key_node.start_mark.line + 1
+            if not isinstance(key, str):
+                raise CarveError("keys must be text", SourceLocation(self.filename, line), found=repr(key))
+            if key in result:
+                raise CarveError(f"duplicate key '{key}' (first at line {result.lines[key]})",
+                                 SourceLocation(self.filename, line))
+            result[key] = self.value(value_node)
+            result.lines[key] = line
+        return result
 
 
 class _Wrapper:

@@ -13,5 +13,6 @@ free of thriftpy2):
 - ``local``: ``LocalLeaves``, the same in-process.
 - ``faults``: ``SkillFault``, ``FaultKind``, ``TickTiming``.
 - ``serve``: ``carve skills serve CONFIG`` (``main(argv)``, ``Serving``).
-- ``transport``, ``leaves``, ``yamlfile``: what the others share.
+- ``transport``, ``leaves``: what the others share (YAML files are read by
+  :mod:`carve.model.yaml_source`).
 """

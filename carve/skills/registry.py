@@ -24,9 +24,9 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping, Protocol
 
 from carve.errors import CarveError, SourceLocation
+from carve.model.yaml_source import Located, load_data
 from carve.skills.interface import SkillError, error_message, thrift
 from carve.skills.transport import Address, Connection, ThriftServer
-from carve.skills.yamlfile import Located, load_yaml
 
 #: Default port of the name service (YARP's name server port).
 NAME_SERVICE_PORT = 10000
@@ -116,7 +116,7 @@ class FileRegistry:
 
 def read_registry_file(path: str | Path) -> dict[str, Address]:
     """The ``name: host:port`` entries of a registry file; CarveError at file:line."""
-    data = load_yaml(path)
+    data = load_data(path)
     if data is None:
         return {}
     if not isinstance(data, Located):

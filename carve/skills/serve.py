@@ -44,13 +44,13 @@ from types import FrameType
 from typing import Any, Sequence
 
 from carve.errors import CarveError, SourceLocation
+from carve.model.yaml_source import Located, load_data
 from carve.skills.blackboard import BlackboardServer, load_ini
 from carve.skills.interface import thrift
 from carve.skills.registry import NAME_SERVICE_PORT, NameServer, RegistryError, register, unregister, \
     write_registry_file
 from carve.skills.tick_server import TickServer
 from carve.skills.transport import Address, ThriftServer
-from carve.skills.yamlfile import Located, load_yaml
 
 _TOP_KEYS = ("host", "nameserver", "registry", "blackboard", "servers")
 _SERVER_KEYS = ("name", "class", "port", "args")
@@ -80,7 +80,7 @@ class ServeConfig:
 
 def load_config(path: str | Path) -> ServeConfig:
     """Reads a CONFIG file; CarveError at file:line."""
-    data = load_yaml(path)
+    data = load_data(path)
     directory = Path(path).resolve().parent
     if not isinstance(data, Located):
         raise CarveError("the configuration must be a mapping", SourceLocation(str(path), 1),
