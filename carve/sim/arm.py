@@ -33,7 +33,7 @@ import numpy as np
 
 from carve.sim.scene import Scene
 
-IK_PERIOD_S = 0.01
+IK_PERIOD_S = 0.02
 PLAN_S = 0.1
 PREGRASP_M = 0.1
 CLOSE_S = 0.25
@@ -45,6 +45,7 @@ APPROACH_SPEED_M_S = 0.35  # and on the final approach, the lift
 POSITION_TOLERANCE_M = 0.012
 MOVE_TIMEOUT_S = 1.0
 GRASP_LIMIT_S = 1.2  # with the seed contracts' 14 ticks for a Grasp at 10 Hz
+_EPS_S = 1e-9  # sums of control periods are inexact
 GRIPPER_OPEN_M = 0.0  # finger joint positions (travel toward the other finger)
 GRIPPER_CLOSED_M = 0.05
 
@@ -138,7 +139,7 @@ class ArmController:
         return np.array([d[0], d[1], 0.0])
 
     def step(self, dt_s: float) -> None:
-        """One physics step of ``dt_s`` [s]: phases, IK at its period, servo setpoints."""
+        """One control step of ``dt_s`` [s]: phases, IK at its period, servo setpoints."""
         self.phase_s += dt_s
         self.grasp_s += dt_s
         phase = self.phase
@@ -147,7 +148,7 @@ class ArmController:
             self._move = None
             self._set_gripper(False)
             self._enter("idle")
-        elif phase == "plan" and self.phase_s >= PLAN_S:
+        elif phase == "plan" and self.phase_s >= PLAN_S - _EPS_S:
             if self.failed:
                 self._enter("idle")
             else:
@@ -169,14 +170,14 @@ class ArmController:
                 self._move = None
                 self._set_gripper(False)
                 self._enter("idle")
-        elif phase == "close" and self.phase_s >= CLOSE_S:
+        elif phase == "close" and self.phase_s >= CLOSE_S - _EPS_S:
             assert self._move is not None
             self._move = _Move(self._site(), self._move.goal + np.array([0.0, 0.0, LIFT_M]), self._move.rotation,
                                APPROACH_SPEED_M_S)
             self._enter("lift")
-        elif phase == "settle" and self.phase_s >= SETTLE_S:
+        elif phase == "settle" and self.phase_s >= SETTLE_S - _EPS_S:
             self._enter("idle")
-        elif phase == "open" and self.phase_s >= OPEN_S:
+        elif phase == "open" and self.phase_s >= OPEN_S - _EPS_S:
             self._enter("idle")
         self._ik_s += dt_s
         if self._move is not None and self._ik_s >= IK_PERIOD_S - 1e-9:

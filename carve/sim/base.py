@@ -86,7 +86,7 @@ class BaseController:
                 and math.hypot(vx, vy) <= STILL_M_S and abs(w) <= STILL_RAD_S)
 
     def step(self, dt_s: float) -> None:
-        """One control step of ``dt_s`` [s] (before the physics step)."""
+        """One control step of ``dt_s`` [s] (before the physics steps of the period)."""
         goal = self.goal
         if goal is None:
             self._command(0.0, 0.0, 0.0)

@@ -36,7 +36,8 @@ class Recorder:
         self.fps = fps
         self.frames: list[np.ndarray] = []
         self.poses: list[tuple[float, float, float]] = []  # (t [s], x [m], y [m])
-        self._every = max(1, round(1.0 / fps / robot.scene.timestep_s))
+        self._every = max(1, round(1.0 / fps / robot.scene.timestep_s))  # physics steps between frames
+        self._next = robot.steps
         self._renderer: Any = None  # mujoco.Renderer (mujoco has no type stubs)
         self._head: Any = None
         if path is not None:
@@ -57,8 +58,9 @@ class Recorder:
                                       "MUJOCO_GL=osmesa with libosmesa6") from None
 
     def sample(self, robot: MujocoRobot) -> None:
-        if robot.steps % self._every:
+        if robot.steps < self._next:
             return
+        self._next += self._every
         x, y, _ = robot.base.pose()
         self.poses.append((robot.time_s, x, y))
         if self._renderer is not None:

@@ -2,7 +2,8 @@
 
 :class:`MujocoRobot` implements :class:`~carve.skills.seed.services.SimulatedRobot`:
 ``advance(dt_s)`` runs ``dt_s / timestep`` physics steps (2 ms in ``sim/kitchen.xml``),
-the controllers before each (:mod:`carve.sim.base`, :mod:`carve.sim.arm`); nothing
+the controllers (:mod:`carve.sim.base`, :mod:`carve.sim.arm`) every ``CONTROL_PERIOD_S``
+[s] (the servos in the physics run at every step in between); nothing
 moves between two calls, so a run in lock-step with the tree is deterministic: the
 same commands give the same states, bit for bit. Time is counted in physics steps.
 
@@ -18,7 +19,7 @@ same commands give the same states, bit for bit. Time is counted in physics step
 - speech: saying a request takes ``speak_s`` [s].
 
 Thread-safe (a lock around every call): remote skills reach it from the robot service's
-threads. ``listeners`` are called after every physics step (recording, plots).
+threads. ``listeners`` are called after every control period (recording, plots).
 """
 
 from __future__ import annotations
@@ -36,6 +37,8 @@ from carve.sim.predicates import holds, in_view
 from carve.sim.scene import Scene, load_scene
 from carve.skills.seed.services import ARMS, Pose
 from carve.skills.seed.world import SeedWorld
+
+CONTROL_PERIOD_S = 0.01
 
 
 class _Countdown:
@@ -109,28 +112,32 @@ class MujocoRobot:
         """Move time on by ``dt_s`` [s] (a whole number of physics steps)."""
         with self.lock:
             model, data = self.scene.model, self.scene.data
-            step_s = self.scene.timestep_s
-            for _ in range(max(1, round(dt_s / step_s))):
-                self.base_controller.step(step_s)
+            per_control = self._steps(CONTROL_PERIOD_S)
+            control_s = per_control * self.scene.timestep_s
+            left = max(1, round(dt_s / self.scene.timestep_s))
+            while left > 0:
+                n = min(per_control, left)
+                self.base_controller.step(control_s)
                 for controller in self.arm_controllers.values():
-                    controller.step(step_s)
+                    controller.step(control_s)
                 self._dynamic_fault()
-                mujoco.mj_step(model, data)
-                self.steps += 1
-                self._count_down()
+                mujoco.mj_step(model, data, nstep=n)
+                self.steps += n
+                left -= n
+                self._count_down(n)
                 for listener in self.listeners:
                     listener(self)
 
-    def _count_down(self) -> None:
+    def _count_down(self, steps: int) -> None:
         if self._detection is not None:
-            self._detection.left -= 1
+            self._detection.left -= steps
             if self._detection.left <= 0:
                 obj = self._detection.what
                 self._detection = None
                 self._seen[obj] = in_view(self.scene, obj, self.parameters.camera_fov_rad,
                                           self.parameters.camera_range_m)
         if self._speech is not None:
-            self._speech.left -= 1
+            self._speech.left -= steps
             if self._speech.left <= 0:
                 self._speech = None
                 self._help_asked = True
