@@ -13,8 +13,9 @@ import signal
 import subprocess
 import sys
 import time
+from contextlib import contextmanager
 from pathlib import Path
-from typing import IO
+from typing import IO, Iterator
 
 from carve.runtime.status import Status
 from carve.skills.client import RemoteLeaves
@@ -77,54 +78,73 @@ def _read_until(stream: IO[str] | None, start: str) -> list[str]:
                          + "".join(lines))
 
 
-def _ctrl_c(process: subprocess.Popen[str]) -> tuple[str, str]:
-    """SIGINT to the process group of ``process``, as a terminal's Ctrl-C; its remaining output."""
-    os.killpg(process.pid, signal.SIGINT)
+@contextmanager
+def _group_leader(command: list[str], cwd: Path, env: dict[str, str], servers: list[int]) -> Iterator[
+        subprocess.Popen[str]]:
+    """``command`` as the leader of a new process group; whatever happens, it and ``servers`` end."""
+    process = subprocess.Popen(command, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                               start_new_session=True)
     try:
-        return process.communicate(timeout=20)
+        yield process
     finally:
-        if process.poll() is None:
-            process.kill()
+        for pid in [process.pid, *servers]:
+            if _alive(pid):
+                os.kill(pid, signal.SIGKILL)
+        process.wait(timeout=10)
+        _left(servers)
+
+
+def _left(pids: list[int], wait_s: float = 5.0) -> list[int]:
+    """The processes of ``pids`` still alive after waiting up to ``wait_s`` [s] for them to end."""
+    deadline = time.monotonic() + wait_s
+    while time.monotonic() < deadline and any(_alive(pid) for pid in pids):
+        time.sleep(0.05)
+    return [pid for pid in pids if _alive(pid)]
+
+
+def _ctrl_c(process: subprocess.Popen[str], servers: list[int]) -> tuple[str, str, list[int]]:
+    """SIGINT to the process group of ``process``, as a terminal's Ctrl-C: its remaining output,
+    and the ``servers`` still alive once it has exited."""
+    os.killpg(process.pid, signal.SIGINT)
+    out, err = process.communicate(timeout=20)
+    return out, err, _left(servers)
 
 
 def test_ctrl_c_at_the_terminal_of_carve_run_with_remote_skills_halts_them_acknowledged_then_stops_them(
         tmp_path: Path) -> None:
     env = _setup(tmp_path)
     trace = tmp_path / "walk.run.jsonl"
-    process = subprocess.Popen(
-        [sys.executable, "-m", "carve.cli", "run", str(tmp_path / "walk.xml"), "--skills", "remote",
-         "--skills-config", str(tmp_path / "skills.yaml"), "--blackboard", str(tmp_path / "board.ini"),
-         "--no-properties", "--realtime", "--period-ms", "100", "--trace-out", str(trace)],
-        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, start_new_session=True)
-    _read_until(process.stdout, "   2 RUNNING")
-    servers = _children(process.pid)
-    assert servers  # the blackboard's and /walk's processes
-    out, err = _ctrl_c(process)
+    servers: list[int] = []
+    with _group_leader([sys.executable, "-m", "carve.cli", "run", str(tmp_path / "walk.xml"), "--skills", "remote",
+                        "--skills-config", str(tmp_path / "skills.yaml"), "--blackboard", str(tmp_path / "board.ini"),
+                        "--no-properties", "--realtime", "--period-ms", "100", "--trace-out", str(trace)],
+                       tmp_path, env, servers) as process:
+        _read_until(process.stdout, "   2 RUNNING")
+        servers += _children(process.pid)
+        assert servers and all(os.getpgid(pid) == pid for pid in servers)  # /blackboard, /walk: groups of their own
+        out, err, left = _ctrl_c(process, servers)
     assert process.returncode == 1, out + err
     assert "STOPPED (interrupted (Ctrl-C))" in out and "0 violated" in out, out + err
     last = json.loads(trace.read_text().splitlines()[-1])
     assert last["root"] == "IDLE" and [e["name"] + ":" + e["outcome"] for e in last["passes"][0]] == ["walk:H"]
     assert all(record["state"] != "violated" for record in last["monitors"]), last["monitors"]
     assert (tmp_path / "halts.log").read_text() == "halted bottle\n"  # the skill itself stopped its routine
-    deadline = time.monotonic() + 5.0
-    while time.monotonic() < deadline and any(_alive(pid) for pid in servers):
-        time.sleep(0.05)
-    assert not [pid for pid in servers if _alive(pid)]
+    assert not left
 
 
 def test_ctrl_c_at_the_terminal_of_carve_skills_serve_stops_every_server_once_halting_what_runs(
         tmp_path: Path) -> None:
     env = _setup(tmp_path)
-    process = subprocess.Popen([sys.executable, "-m", "carve.skills.serve", str(tmp_path / "skills.yaml")],
-                               cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
-                               start_new_session=True)
-    lines = _read_until(process.stdout, "ready")
-    pids = [int(line.split("pid ")[1].rstrip(")\n")) for line in lines if "(pid " in line]
-    assert len(pids) == 2 and all(os.getpgid(pid) == pid for pid in pids)  # each in a group of its own
-    nameserver = open_registry(lines[0].split(" at ")[1].strip())
-    with RemoteLeaves(nameserver) as leaves:
-        assert leaves.tick(Context(leaf('<Endless serverPort="/walk" target="bottle"/>'))) is Status.RUNNING
-    out, err = _ctrl_c(process)
+    pids: list[int] = []
+    with _group_leader([sys.executable, "-m", "carve.skills.serve", str(tmp_path / "skills.yaml")], tmp_path, env,
+                       pids) as process:
+        lines = _read_until(process.stdout, "ready")
+        pids += [int(line.split("pid ")[1].rstrip(")\n")) for line in lines if "(pid " in line]
+        assert len(pids) == 2 and all(os.getpgid(pid) == pid for pid in pids)  # each in a group of its own
+        nameserver = open_registry(lines[0].split(" at ")[1].strip())
+        with RemoteLeaves(nameserver) as leaves:
+            assert leaves.tick(Context(leaf('<Endless serverPort="/walk" target="bottle"/>'))) is Status.RUNNING
+        out, err, left = _ctrl_c(process, pids)
     assert process.returncode == 0 and out.strip() == "stopped", out + err
     assert (tmp_path / "halts.log").read_text() == "halted bottle\n"
-    assert not [pid for pid in pids if _alive(pid)]
+    assert not left
