@@ -45,16 +45,17 @@ def _setup(tmp_path: Path) -> dict[str, str]:
                 PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
 
 
-def _children(pid: int) -> list[int]:
-    """The processes whose parent is ``pid``."""
+def _spawned(pid: int) -> list[int]:
+    """The processes that ``pid`` spawned with multiprocessing (its skill servers)."""
     children = []
     for entry in Path("/proc").iterdir():
         if entry.name.isdigit():
             try:
                 stat = (entry / "stat").read_text()
+                command = (entry / "cmdline").read_bytes()
             except OSError:
                 continue
-            if int(stat.rsplit(") ", 1)[1].split()[1]) == pid:
+            if int(stat.rsplit(") ", 1)[1].split()[1]) == pid and b"spawn_main" in command:
                 children.append(int(entry.name))
     return children
 
@@ -120,7 +121,7 @@ def test_ctrl_c_at_the_terminal_of_carve_run_with_remote_skills_halts_them_ackno
                         "--no-properties", "--realtime", "--period-ms", "100", "--trace-out", str(trace)],
                        tmp_path, env, servers) as process:
         _read_until(process.stdout, "   2 RUNNING")
-        servers += _children(process.pid)
+        servers += _spawned(process.pid)
         assert servers and all(os.getpgid(pid) == pid for pid in servers)  # /blackboard, /walk: groups of their own
         out, err, left = _ctrl_c(process, servers)
     assert process.returncode == 1, out + err
