@@ -84,6 +84,7 @@ class ArmController:
         self.phase = "idle"  # idle | plan | pregrasp | approach | close | lift | settle | open
         self.phase_s = 0.0
         self.grasp_s = 0.0
+        self.held = False  # the grasp's object has been held (lifted): the grasp is over, the limit off
         self.target_object = ""
         self.failed = ""  # why the last grasp failed ("" if it did not)
         self._move: _Move | None = None
@@ -99,9 +100,11 @@ class ArmController:
         self.target_object = obj
         self.failed = "" if reachable else why_not
         self.grasp_s = 0.0
+        self.held = False
         self._enter("plan")
 
     def open(self) -> None:
+        self.held = False
         self._move = None
         self.target_object = ""
         self._set_gripper(False)
@@ -143,7 +146,8 @@ class ArmController:
         self.phase_s += dt_s
         self.grasp_s += dt_s
         phase = self.phase
-        if phase in ("pregrasp", "approach", "close", "lift", "settle") and self.grasp_s > GRASP_LIMIT_S:
+        if phase in ("pregrasp", "approach", "close", "lift", "settle") and self.grasp_s > GRASP_LIMIT_S \
+                and not self.held:
             self.failed = f"the grasp was not over within {GRASP_LIMIT_S} s"
             self._move = None
             self._set_gripper(False)

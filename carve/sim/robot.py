@@ -125,8 +125,16 @@ class MujocoRobot:
                 self.steps += n
                 left -= n
                 self._count_down(n)
+                self._note_held()
                 for listener in self.listeners:
                     listener(self)
+
+    def _note_held(self) -> None:
+        """A grasp is over once its object is held during the lift (the controller goes on lifting)."""
+        for arm, controller in self.arm_controllers.items():
+            if not controller.held and controller.phase in ("lift", "settle") \
+                    and self.holding(arm) == controller.target_object:
+                controller.held = True
 
     def _count_down(self, steps: int) -> None:
         if self._detection is not None:
@@ -160,7 +168,7 @@ class MujocoRobot:
         controller = self.arm_controllers.get(arm)
         if controller is None or not controller.busy():
             return False
-        return not (controller.phase in ("lift", "settle") and self.holding(arm) == controller.target_object)
+        return not controller.held
 
     def grasp(self, arm: str, obj: str) -> None:
         if arm not in ARMS:

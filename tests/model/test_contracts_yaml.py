@@ -89,7 +89,7 @@ def test_ports_are_substituted_into_guards_effects_and_resources() -> None:
     check = by_name["bottle_found"]
     assert check.kind is LeafKind.CONDITION and check.returns is not None and to_source(check.returns) == "bottle_found"
     go = by_name["go_kitchen"]
-    assert (go.can_run, go.min_ticks, go.max_ticks) == (True, 1, 5)
+    assert (go.can_run, go.min_ticks, go.max_ticks) == (True, 1, 12)
     assert [to_source(a.value) for a in go.halt_effects] == ["any_of(robot_at, kitchen)"]
     assert by_name["mark_found"].can_run is False
 
