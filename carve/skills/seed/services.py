@@ -6,8 +6,8 @@ call returns at once; anything that takes time is *started* by one call and *pol
 by another (``drive_to`` / ``reached``), so a skill answers every tick within it and a
 simulator can run in lock-step with the tree. Implementations:
 :class:`~carve.skills.seed.kinematic.KinematicRobot` (no physics, deterministic),
-:class:`~carve.skills.seed.remote.RemoteRobot` (the same services over Thrift), and a
-MuJoCo robot later.
+:class:`~carve.skills.seed.remote.RemoteRobot` (the same services over Thrift), and
+:class:`~carve.sim.robot.MujocoRobot` (physics, ``carve run``'s default).
 
 Units: positions in [m], angles in [rad] in the map frame (x forward from home, y to
 the left, theta counter-clockwise from x). An arm is named by the resource the seed
