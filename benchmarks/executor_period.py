@@ -8,13 +8,17 @@ tick propagation; ``--no-monitors`` without). With ``--targets K`` the leaves na
 blackboard targets (``target="t0"``...) and a blackboard server process answers their
 properties, fetched once per target and root tick. Printed:
 
-- missed ticks (a tick that started a period or more late);
+- missed ticks (a tick that started a period or more late), and in how many episodes:
+  the executor does not skip ticks, so after a stall the next ticks run back to back
+  and are all late until it has caught up;
 - the tick time, median and p99 [ms]: the root tick (engine step and every leaf's Thrift
   round trip) plus the monitors, and the two parts' medians;
 - the Thrift round trips per root tick;
 - the same leaf calls made with bare thriftpy2 (``request_tick`` on thriftpy2's own
-  server, a handler answering BT_RUNNING, back to back), and carve's overhead as the
-  ratio of the two medians (goal < 2x).
+  server, a handler answering BT_RUNNING), in rounds back to back and in rounds paced
+  at the executor's period (as an executor calls them: an idle pause between two rounds
+  makes each round slower), and carve's overhead as the ratio of the medians, against
+  each (goal < 2x).
 
     python benchmarks/executor_period.py [--seconds 60] [--leaves 50] [--period-ms 10] [--targets K]
 """
@@ -109,6 +113,7 @@ class Timed:
         self.root_s: list[float] = []
         self.monitor_s: list[float] = []
         self.missed = 0
+        self.episodes: list[int] = []  # lengths of the runs of consecutive missed ticks
 
     def on_tick(self, record: TickRecord) -> None:
         start = time.perf_counter()
@@ -119,6 +124,14 @@ class Timed:
         self.monitor_s.append(monitor_s)
         self.tick_s.append(record.wall_s + monitor_s)
         self.missed += record.missed
+        if record.missed:
+            if self.episodes and self._last_missed == record.tick - 1:
+                self.episodes[-1] += 1
+            else:
+                self.episodes.append(1)
+            self._last_missed = record.tick
+
+    _last_missed = 0
 
     def on_halt(self, tick: int, events: tuple[LeafEvent, ...]) -> None:
         if self.inner is not None:
@@ -131,13 +144,18 @@ def _stats_ms(samples: list[float]) -> tuple[float, float, float]:
             ordered[-1] * 1000)
 
 
-def bare_rounds(ports: list[int], leaves: int, rounds: int) -> list[float]:
-    """[s] per round of ``leaves`` bare thriftpy2 request_tick calls, back to back."""
+def bare_rounds(ports: list[int], leaves: int, rounds: int, period_ms: int = 0) -> list[float]:
+    """[s] per round of ``leaves`` bare thriftpy2 request_tick calls, back to back; the rounds
+    back to back too, or (``period_ms`` > 0) each starting a period [ms] after the previous one."""
     clients = [make_client(thrift.BT_request, "127.0.0.1", port, timeout=2000) for port in ports]
     actions = [thrift.ActionID("", "", i + 1) for i in range(leaves)]
     params = {"_node_id": "Work"}
     times = []
-    for _ in range(rounds):
+    begin = time.monotonic()
+    for round_ in range(rounds):
+        wait_s = begin + round_ * period_ms / 1000 - time.monotonic()
+        if period_ms and wait_s > 0:
+            time.sleep(wait_s)
         start = time.perf_counter()
         for i, action in enumerate(actions):
             clients[i % len(clients)].request_tick(action, params)
@@ -188,13 +206,16 @@ def main() -> None:
             servers=sorted(addresses))
         timed = Timed(monitor)
         ticks = int(args.seconds * 1000 / args.period_ms)
-        bare_before = bare_rounds(bare_ports, args.leaves, args.bare_rounds // 2)
+        half = args.bare_rounds // 2
+        bare_before = bare_rounds(bare_ports, args.leaves, half)
+        paced_before = bare_rounds(bare_ports, args.leaves, half, args.period_ms)
         if monitor is not None:
             monitor.start()
         executor = Executor(tree, recording if monitor is not None else leaves, args.period_ms, clock=WallClock(),
                             observers=[timed], max_ticks=ticks)
         summary = executor.run()
-        bare_after = bare_rounds(bare_ports, args.leaves, args.bare_rounds - args.bare_rounds // 2)
+        bare_after = bare_rounds(bare_ports, args.leaves, args.bare_rounds - half)
+        paced_after = bare_rounds(bare_ports, args.leaves, args.bare_rounds - half, args.period_ms)
         faults = len(leaves.faults)
         violated = [v.name for v in monitor.board.violated()] if monitor is not None else []
     finally:
@@ -205,11 +226,14 @@ def main() -> None:
     root_median, root_p99, _ = _stats_ms(timed.root_s)
     monitor_median, monitor_p99, _ = _stats_ms(timed.monitor_s)
     bare_median, bare_p99, _ = _stats_ms(bare_before + bare_after)
+    paced_median, paced_p99, _ = _stats_ms(paced_before + paced_after)
     what = "root tick + monitors" if monitor is not None else "root tick, no monitors"
     print(f"{args.leaves} remote leaves on {args.servers} server processes (127.0.0.1), every {args.period_ms} ms "
           f"({1000 / args.period_ms:.0f} Hz) for {args.seconds:g} s; load average {os.getloadavg()[0]:.1f} on "
           f"{os.cpu_count()} CPUs")
-    print(f"executor: {summary.ticks} ticks in {summary.wall_s:.1f} s, missed ticks: {timed.missed}, "
+    episodes = (f" in {len(timed.episodes)} episodes (the longest {max(timed.episodes)} ticks)"
+                if timed.episodes else "")
+    print(f"executor: {summary.ticks} ticks in {summary.wall_s:.1f} s, missed ticks: {timed.missed}{episodes}, "
           f"faults: {faults}, violated monitors: {', '.join(violated) or 'none'}")
     print(f"tick time ({what}): median {median:.2f} ms, p99 {p99:.2f} ms, max {worst:.2f} ms "
           f"({median / args.period_ms * 100:.0f}% of the period at the median)")
@@ -217,9 +241,11 @@ def main() -> None:
           f"p99 {monitor_p99:.2f} ms; Thrift round trips per root tick: {leaves.calls / max(1, summary.ticks):.1f}"
           + (f" ({args.leaves} ticks, {args.targets} blackboard targets)" if args.targets else ""))
     print(f"bare thriftpy2, {args.leaves} request_tick calls back to back: median {bare_median:.2f} ms, "
-          f"p99 {bare_p99:.2f} ms")
-    ratio = median / bare_median
-    print(f"carve's overhead: {ratio:.2f}x the bare calls (goal < 2x: {'met' if ratio < 2 else 'NOT met'})")
+          f"p99 {bare_p99:.2f} ms; in rounds paced every {args.period_ms} ms: median {paced_median:.2f} ms, "
+          f"p99 {paced_p99:.2f} ms")
+    for against, bare in (("back-to-back", bare_median), ("paced", paced_median)):
+        ratio = median / bare
+        print(f"carve's overhead: {ratio:.2f}x the {against} bare calls (goal < 2x: {'met' if ratio < 2 else 'NOT met'})")
 
 
 if __name__ == "__main__":

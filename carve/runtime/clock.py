@@ -39,6 +39,10 @@ class WallClock:
     def now_ms(self) -> int:
         return int((time.monotonic() - self._start_s) * 1000)
 
+    def seconds_until(self, tick: int, period_ms: int) -> float:
+        """How long until tick ``tick`` (from 0) is due, in [s] (negative: it is late)."""
+        return self._start_s + tick * period_ms / 1000 - time.monotonic()
+
     def wait_for_tick(self, tick: int, period_ms: int) -> bool:
         due_s = self._start_s + tick * period_ms / 1000
         late_s = time.monotonic() - due_s

@@ -7,6 +7,14 @@ A stop request (Ctrl-C, a monitor asking to halt) ends the loop after the curren
 and halts the whole tree, so every RUNNING skill is told to stop; how long a halt may
 wait for a skill's acknowledgement is the leaves' business (their ``timeout_s``).
 
+On the wall clock, Python's cyclic garbage collector is kept off the ticks
+(``quiet_gc``): a full collection of a long run's heap takes tens to hundreds of
+milliseconds, many periods. Automatic collection is off during the run; what was
+allocated since the last collection is collected between two ticks when the next one
+is not due for a while, and what survives is frozen (``gc.freeze``), so no collection
+ever walks the whole heap. Reference counting frees everything else as usual; cyclic
+garbage made of objects that survived a tick is freed only after the run.
+
 The tick is computed once: observers that need to know what every node did (the
 runtime monitors) read it from the executor's own engine, which then observes
 (``observe``, or an observer with a true ``observes_nodes``). Leaves with a
@@ -16,6 +24,7 @@ properties for one root tick) are told when each root tick starts and ends.
 
 from __future__ import annotations
 
+import gc
 import signal
 import threading
 import time
@@ -24,7 +33,7 @@ from types import FrameType
 from typing import Callable, Protocol, Sequence
 
 from carve.model.ir import Tree
-from carve.runtime.clock import Clock, SimulatedClock
+from carve.runtime.clock import Clock, SimulatedClock, WallClock
 from carve.runtime.engine import Engine, TickResult
 from carve.runtime.machine import LeafEvent, Leaves, TickMode
 from carve.runtime.state import TreeState, Value
@@ -73,6 +82,8 @@ class Executor:
     since the previous tick, in [s]: the hook a simulator uses to stay in lock-step.
     ``initial_entries`` are root-blackboard entries set before the first tick.
     ``observe``: the engine records what every node did (see :class:`TickObserver`).
+    ``quiet_gc``: the garbage collector runs between ticks only (see the module's
+    docstring); None (default): on the wall clock.
     """
 
     tree: Tree
@@ -85,6 +96,7 @@ class Executor:
     advance_world: Callable[[float], None] | None = None
     initial_entries: dict[str, Value] = field(default_factory=dict)
     observe: bool = False
+    quiet_gc: bool | None = None
     _stop: threading.Event = field(default_factory=threading.Event, init=False)
     _stop_reason: str = field(default="", init=False)
 
@@ -105,7 +117,8 @@ class Executor:
         missed = 0
         tick = 0
         outcome = "MAX_TICKS"
-        with _interrupts_request_stop(self):
+        quiet_gc = self.quiet_gc if self.quiet_gc is not None else isinstance(self.clock, WallClock)
+        with _interrupts_request_stop(self), _QuietCollector(quiet_gc) as collector:
             while self.max_ticks is None or tick < self.max_ticks:
                 if self._stop.is_set():
                     outcome = "STOPPED"
@@ -130,12 +143,44 @@ class Executor:
                 if result.status is not Status.RUNNING:
                     outcome = result.status.name
                     break
+                if collector.enabled and isinstance(self.clock, WallClock):
+                    collector.between_ticks(self.clock.seconds_until(tick, self.period_ms))
             if outcome in ("STOPPED", "MAX_TICKS"):
                 state, events = engine.halt_tree(state, self.leaves)
                 for observer in self.observers:
                     observer.on_halt(tick, events)
         return RunSummary(outcome, tick, self.clock.now_ms() / 1000, time.perf_counter() - start_s, missed,
                           self._stop_reason)
+
+
+class _QuietCollector:
+    """While ``enabled``: no automatic garbage collection; young objects collected between ticks, survivors frozen."""
+
+    #: A collection between ticks needs at least this much time before the next tick, in [s].
+    SLACK_S = 0.002
+
+    def __init__(self, enabled: bool) -> None:
+        self.enabled = enabled
+        self._was_enabled = False
+
+    def __enter__(self) -> _QuietCollector:
+        if self.enabled:
+            self._was_enabled = gc.isenabled()
+            gc.disable()
+            gc.freeze()  # no collection here: the clock is already running
+        return self
+
+    def between_ticks(self, slack_s: float) -> None:
+        """``slack_s`` [s] until the next tick is due: collect what the last ticks left, if there is time."""
+        if slack_s > self.SLACK_S:
+            gc.collect(0)
+            gc.freeze()
+
+    def __exit__(self, *exc: object) -> None:
+        if self.enabled:
+            gc.unfreeze()
+            if self._was_enabled:
+                gc.enable()
 
 
 class _interrupts_request_stop:

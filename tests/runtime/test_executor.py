@@ -87,3 +87,22 @@ def test_executor_can_run_off_the_main_thread() -> None:
     thread.start()
     thread.join(5)
     assert result == ["SUCCESS"]
+
+
+def test_on_the_wall_clock_the_garbage_collector_runs_between_ticks_only_and_is_back_after_the_run() -> None:
+    import gc
+
+    class During(Recorder):
+        enabled: list[bool] = []
+
+        def on_tick(self, record: TickRecord) -> None:
+            self.enabled.append(gc.isenabled())
+
+    assert gc.isenabled()
+    wall, simulated = During(), During()
+    wall.enabled, simulated.enabled = [], []
+    Executor(tree('<A name="go"/>'), ScriptedLeaves(parse_script_text("go: R*3, S")), period_ms=10, clock=WallClock(),
+             observers=[wall]).run()
+    assert wall.enabled == [False] * 4 and gc.isenabled() and gc.get_freeze_count() == 0
+    Executor(tree('<A name="go"/>'), ScriptedLeaves(parse_script_text("go: R, S")), observers=[simulated]).run()
+    assert simulated.enabled == [True, True]
