@@ -4,7 +4,7 @@ Built from the same contracts and properties files, evaluated after every tick o
 actually happened (the leaves' answers, the nodes' returns, the world as the observers
 report it, the skills' tick timings and faults). Modules:
 
-- ``facts``: recording the leaf calls and replaying them on an observing engine.
+- ``facts``: what each node did, from the executor's observing engine and the recorded leaf calls.
 - ``expressions``: contract and property expressions on observed states.
 - ``verdicts``: satisfied / violated / pending, per monitor, and violation events.
 - ``contracts``: per skill leaf: precondition, outcome guards and effects, durations, halts.

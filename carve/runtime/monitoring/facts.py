@@ -43,7 +43,7 @@ class Answer:
 
 @dataclass(frozen=True, slots=True)
 class LeafCall:
-    """One leaf call of a tick, with what the replay learnt: whether it started the leaf."""
+    """One leaf call of a tick, and whether it started the leaf (found it IDLE)."""
 
     uid: int
     outcome: str  # S F R, or H (halted while RUNNING)
