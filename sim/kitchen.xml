@@ -74,7 +74,7 @@
       <geom name="counter" type="box" size="0.25 0.9 0.35" material="stone"/>
     </body>
     <!-- Where a grasp with either arm is made: in front of the bottle's start, on the counter. -->
-    <site name="grasp_pose" pos="0.6 0.25 0.8" size="0.01" rgba="1 0 0 0.3"/>
+    <site name="grasp_pose" pos="0.7 0.25 0.8" size="0.01" rgba="1 0 0 0.3"/>
 
     <!-- The dining table, out of the way, behind and left of home. -->
     <body name="table" pos="-0.45 1.05 0">
@@ -92,7 +92,7 @@
     </body>
 
     <!-- The bottle: 0.3 kg, radius 0.03, height 0.2 (its centre 0.10 above what it stands on). -->
-    <body name="bottle" pos="0.6 0.25 0.8">
+    <body name="bottle" pos="0.7 0.25 0.8">
       <freejoint name="bottle"/>
       <geom name="bottle" type="cylinder" size="0.03 0.1" mass="0.3" contype="4" conaffinity="3" group="2"
             condim="6" friction="1 0.02 0.002" rgba="0.15 0.55 0.3 1"/>
@@ -237,7 +237,7 @@
   <!-- The rest pose: arms hanging, elbows a little bent, grippers open. -->
   <keyframe>
     <key name="rest"
-         qpos="0.6 0.25 0.8 1 0 0 0
+         qpos="0.7 0.25 0.8 1 0 0 0
                0 0 0  0
                1.45 0 0 -0.35 0 0.2 0 0
                1.45 0 0 -0.35 0 0.2 0 0"

@@ -3,18 +3,25 @@
 A grasp of an object with one arm (:meth:`ArmController.grasp`) is planned as:
 
 1. *reach check*: the object must be within ``reach_m`` [m] (horizontally) of the
-   shoulder and held by no gripper; else the grasp fails after ``PLAN_S`` [s];
-2. *pregrasp*: the grasp site to ``PREGRASP_M`` [m] before the object, on the
-   horizontal line from the shoulder to it, the gripper level (its x axis along that
-   line, z up), open;
+   shoulder and held by no gripper; else the grasp fails after ``PLAN_S`` [s] (a
+   planner's answer takes time);
+2. *raise*: the grasp site up to the object's height, ``RAISE_M`` [m] ahead of the
+   shoulder on the horizontal line from the shoulder to the object (up in front of the
+   robot first: a gripper swung forward from the hanging arm would hit the counter's
+   front), the gripper level (its x axis along that line, z up), open;
+   *pregrasp*: on to ``PREGRASP_M`` [m] before the object on that line;
 3. *approach*: to the object's centre;
-4. *close* the gripper for ``CLOSE_S`` [s];
+4. *close* the gripper until both pads touch the object and ``SQUEEZE_S`` [s] more, at
+   most ``CLOSE_S`` [s];
 5. *lift* by ``LIFT_M`` [m], then wait ``SETTLE_S`` [s] (a slipping object falls out).
 
 Each move sends the target of a mink ``FrameTask`` on the grasp site along a straight
-line at a speed limit; every ``IK_PERIOD_S`` [s] one ``solve_ik`` (solver daqp) gives joint
+line at a speed limit, its orientation turning from the start's to the goal's on the
+way (interpolated on SO(3)); a ``PostureTask`` of low cost pulls the arm toward
+``READY_RAD`` (the elbow bent, the hand ahead), which keeps the solutions on one branch,
+away from the joint limits; every ``IK_PERIOD_S`` [s] one ``solve_ik`` (solver daqp) gives joint
 velocities, with every degree of freedom but the arm's six frozen (``DofFreezingTask``
-as a constraint) and the joint limits as limits; the base's and objects' state is copied
+as a constraint), the joint limits and ``JOINT_SPEED_RAD_S`` [rad/s] as limits; the base's and objects' state is copied
 into the IK configuration from the physics each time, the arm's from its commanded
 joint positions, which the arm's position servos follow. A move not done within
 ``MOVE_TIMEOUT_S`` [s], or a grasp not over within ``GRASP_LIMIT_S`` [s], fails the grasp
@@ -35,16 +42,25 @@ from carve.sim.scene import Scene
 
 IK_PERIOD_S = 0.02
 PLAN_S = 0.1
+RAISE_M = 0.22
 PREGRASP_M = 0.1
-CLOSE_S = 0.25
+CLOSE_S = 0.3
+SQUEEZE_S = 0.06
 OPEN_S = 0.2
 LIFT_M = 0.06
 SETTLE_S = 0.1
-REACH_SPEED_M_S = 0.9  # the gripper's speed limit toward the pregrasp pose
-APPROACH_SPEED_M_S = 0.35  # and on the final approach, the lift
+REACH_SPEED_M_S = 1.3  # the gripper's speed limit toward the pregrasp pose
+APPROACH_SPEED_M_S = 0.5  # and on the final approach, the lift
 POSITION_TOLERANCE_M = 0.012
+VIA_TOLERANCE_M = 0.03  # the raise pose is a via point
 MOVE_TIMEOUT_S = 1.0
-GRASP_LIMIT_S = 1.2  # with the seed contracts' 14 ticks for a Grasp at 10 Hz
+JOINT_SPEED_RAD_S = 8.0
+POSTURE_COST = 0.02
+#: the posture the IK is drawn to, per joint of ARM_JOINTS [rad] (the right arm mirrors
+#: the yaw and rolls): shoulder pitched down, elbow bent, the hand level ahead
+READY_RAD = (1.2, 0.0, 0.0, -2.0, 0.0, 0.8)
+MIRRORED = (False, True, True, False, True, False)
+GRASP_LIMIT_S = 1.25  # with the seed contracts' 14 ticks for a Grasp at 10 Hz
 _EPS_S = 1e-9  # sums of control periods are inexact
 GRIPPER_OPEN_M = 0.0  # finger joint positions (travel toward the other finger)
 GRIPPER_CLOSED_M = 0.05
@@ -54,8 +70,9 @@ GRIPPER_CLOSED_M = 0.05
 class _Move:
     start: np.ndarray  # grasp site position [m] at the start of the move
     goal: np.ndarray
-    rotation: np.ndarray  # 3x3 target orientation of the grasp site
+    rotation: np.ndarray  # 3x3 target orientation of the grasp site at the goal
     speed_m_s: float
+    start_rotation: mink.SO3  # the grasp site's orientation at the start
     elapsed_s: float = 0.0
 
 
@@ -73,7 +90,13 @@ class ArmController:
                                    orientation_cost=0.3, lm_damping=1e-3)
         frozen = [d for d in range(model.nv) if d not in self.ids.dofs]
         self.constraints = [mink.DofFreezingTask(model, dof_indices=frozen)]
-        self.limits = [mink.ConfigurationLimit(model)]
+        speeds = {model.joint(j).name: np.array([JOINT_SPEED_RAD_S]) for j in self.ids.joints}
+        self.limits: list[mink.Limit] = [mink.ConfigurationLimit(model), mink.VelocityLimit(model, speeds)]
+        cost = np.zeros(model.nv)
+        cost[list(self.ids.dofs)] = POSTURE_COST
+        self.posture = mink.PostureTask(model, cost=cost)
+        side = -1.0 if arm == "right_arm" else 1.0
+        self.ready = np.array([side * q if mirrored else q for q, mirrored in zip(READY_RAD, MIRRORED)])
         # the IK configuration keeps every limited joint inside its range (a frozen joint a
         # hair outside, as a finger pressed on an object is, would make the QP infeasible)
         limited = [j for j in range(model.njnt) if model.jnt_limited[j] and model.jnt_type[j] in (2, 3)]
@@ -81,8 +104,9 @@ class ArmController:
         self._lower = np.array([model.jnt_range[j][0] for j in limited])
         self._upper = np.array([model.jnt_range[j][1] for j in limited])
         self.command = np.array([scene.data.qpos[a] for a in self.ids.qpos])
-        self.phase = "idle"  # idle | plan | pregrasp | approach | close | lift | settle | open
+        self.phase = "idle"  # idle | plan | raise | pregrasp | approach | close | lift | settle | open
         self.phase_s = 0.0
+        self.touch_s = 0.0  # how long both pads have touched the object while closing
         self.grasp_s = 0.0
         self.held = False  # the grasp's object has been held (lifted): the grasp is over, the limit off
         self.target_object = ""
@@ -102,6 +126,8 @@ class ArmController:
         self.grasp_s = 0.0
         self.held = False
         self._enter("plan")
+        if reachable:
+            self._begin_reach()
 
     def open(self) -> None:
         self.held = False
@@ -133,7 +159,10 @@ class ArmController:
         a = np.array([direction[0] / norm, direction[1] / norm, 0.0]) if norm > 1e-9 else np.array([1.0, 0.0, 0.0])
         z = np.array([0.0, 0.0, 1.0])
         rotation = np.column_stack([a, np.cross(z, a), z])
-        self._move = _Move(self._site(), goal, rotation, speed_m_s)
+        self._move = _Move(self._site(), goal, rotation, speed_m_s, self._site_rotation())
+
+    def _site_rotation(self) -> mink.SO3:
+        return mink.SO3.from_matrix(np.array(self.scene.data.site_xmat[self.ids.grasp_site]).reshape(3, 3))
 
     def _approach_direction(self) -> np.ndarray:
         obj, shoulder = self._object(), self._shoulder()
@@ -146,22 +175,20 @@ class ArmController:
         self.phase_s += dt_s
         self.grasp_s += dt_s
         phase = self.phase
-        if phase in ("pregrasp", "approach", "close", "lift", "settle") and self.grasp_s > GRASP_LIMIT_S \
+        if phase in ("raise", "pregrasp", "approach", "close", "lift", "settle") and self.grasp_s > GRASP_LIMIT_S \
                 and not self.held:
             self.failed = f"the grasp was not over within {GRASP_LIMIT_S} s"
             self._move = None
             self._set_gripper(False)
             self._enter("idle")
         elif phase == "plan" and self.phase_s >= PLAN_S - _EPS_S:
-            if self.failed:
-                self._enter("idle")
-            else:
-                self._set_gripper(False)
-                self._start_move(self._object() - PREGRASP_M * self._approach_direction(), REACH_SPEED_M_S)
-                self._enter("pregrasp")
-        elif phase in ("pregrasp", "approach", "lift"):
+            self._enter("idle")
+        elif phase in ("raise", "pregrasp", "approach", "lift"):
             if self._move_done():
-                if phase == "pregrasp":
+                if phase == "raise":
+                    self._start_move(self._object() - PREGRASP_M * self._approach_direction(), REACH_SPEED_M_S)
+                    self._enter("pregrasp")
+                elif phase == "pregrasp":
                     self._start_move(self._object(), APPROACH_SPEED_M_S)
                     self._enter("approach")
                 elif phase == "approach":
@@ -174,16 +201,16 @@ class ArmController:
                 self._move = None
                 self._set_gripper(False)
                 self._enter("idle")
-        elif phase == "close" and self.phase_s >= CLOSE_S - _EPS_S:
+        elif phase == "close" and (self.touch_s >= SQUEEZE_S - _EPS_S or self.phase_s >= CLOSE_S - _EPS_S):
             assert self._move is not None
             self._move = _Move(self._site(), self._move.goal + np.array([0.0, 0.0, LIFT_M]), self._move.rotation,
-                               APPROACH_SPEED_M_S)
+                               APPROACH_SPEED_M_S, mink.SO3.from_matrix(self._move.rotation))
             self._enter("lift")
         elif phase == "settle" and self.phase_s >= SETTLE_S - _EPS_S:
             self._enter("idle")
         elif phase == "open" and self.phase_s >= OPEN_S - _EPS_S:
             self._enter("idle")
-        self._ik_s += dt_s
+        self._ik_s = self._ik_s + dt_s if self._move is not None else 0.0
         if self._move is not None and self._ik_s >= IK_PERIOD_S - 1e-9:
             self._track(self._ik_s)
             self._ik_s = 0.0
@@ -191,12 +218,24 @@ class ArmController:
         for act, q in zip(self.ids.actuators, self.command):
             ctrl[act] = q
 
-    def _move_target(self) -> np.ndarray:
+    def _begin_reach(self) -> None:
+        self._set_gripper(False)
+        raised = self._shoulder() + RAISE_M * self._approach_direction()
+        raised[2] = self._object()[2]
+        self._start_move(raised, REACH_SPEED_M_S)
+        self._enter("raise")
+
+    def pads_touching(self, touching: bool, dt_s: float) -> None:
+        """Told every control step whether both pads touch the grasp's object."""
+        self.touch_s = self.touch_s + dt_s if touching and self.phase == "close" else 0.0
+
+    def _move_target(self) -> mink.SE3:
         move = self._move
         assert move is not None
         length = float(np.linalg.norm(move.goal - move.start))
         s = 1.0 if length < 1e-9 else min(1.0, move.elapsed_s * move.speed_m_s / length)
-        return np.asarray(move.start + s * (move.goal - move.start))
+        rotation = move.start_rotation.interpolate(mink.SO3.from_matrix(move.rotation), s)
+        return mink.SE3.from_rotation_and_translation(rotation, move.start + s * (move.goal - move.start))
 
     def _move_done(self) -> bool:
         move = self._move
@@ -204,7 +243,8 @@ class ArmController:
             return True
         length = float(np.linalg.norm(move.goal - move.start))
         at_end = length < 1e-9 or move.elapsed_s * move.speed_m_s >= length
-        return at_end and float(np.linalg.norm(self._site() - move.goal)) <= POSITION_TOLERANCE_M
+        tolerance = VIA_TOLERANCE_M if self.phase == "raise" else POSITION_TOLERANCE_M
+        return at_end and float(np.linalg.norm(self._site() - move.goal)) <= tolerance
 
     def _track(self, dt_s: float) -> None:
         move = self._move
@@ -215,9 +255,12 @@ class ArmController:
             q[adr] = value
         q[self._limited_qpos] = np.clip(q[self._limited_qpos], self._lower, self._upper)
         self.configuration.update(q)
-        self.task.set_target(mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(move.rotation),
-                                                                    self._move_target()))
-        velocity = mink.solve_ik(self.configuration, [self.task], IK_PERIOD_S, "daqp", damping=1e-3,
+        self.task.set_target(self._move_target())
+        posture = q.copy()
+        for adr, value in zip(self.ids.qpos, self.ready):
+            posture[adr] = value
+        self.posture.set_target(posture)
+        velocity = mink.solve_ik(self.configuration, [self.task, self.posture], IK_PERIOD_S, "daqp", damping=1e-3,
                                  limits=self.limits, constraints=self.constraints)
         step = np.array([velocity[d] for d in self.ids.dofs]) * dt_s
         self.command = np.clip(self.command + step, self.ids.lower_rad, self.ids.upper_rad)

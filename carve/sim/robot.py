@@ -33,7 +33,7 @@ import mujoco
 from carve.sim import faults as fault_model
 from carve.sim.arm import ArmController, horizontal_distance_m
 from carve.sim.base import BaseController
-from carve.sim.predicates import holds, in_view
+from carve.sim.predicates import holds, in_view, touching
 from carve.sim.scene import Scene, load_scene
 from carve.skills.seed.services import ARMS, Pose
 from carve.skills.seed.world import SeedWorld
@@ -130,9 +130,13 @@ class MujocoRobot:
                     listener(self)
 
     def _note_held(self) -> None:
-        """A grasp is over once its object is held during the lift (the controller goes on lifting)."""
+        """Tells a closing gripper when its pads touch; a grasp is over once its object is held during the lift."""
         for arm, controller in self.arm_controllers.items():
-            if not controller.held and controller.phase in ("lift", "settle") \
+            if controller.phase == "close":
+                contacts = touching(self.scene, self.scene.objects[controller.target_object])
+                controller.pads_touching(all(f in contacts for f in self.scene.arms[arm].finger_geoms),
+                                         CONTROL_PERIOD_S)
+            elif not controller.held and controller.phase in ("lift", "settle") \
                     and self.holding(arm) == controller.target_object:
                 controller.held = True
 

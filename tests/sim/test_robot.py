@@ -110,8 +110,9 @@ def test_a_closed_gripper_that_has_not_lifted_does_not_hold() -> None:
     robot.arms.grasp("left_arm", "bottle")
     controller = robot.arm_controllers["left_arm"]
     until(robot, lambda: controller.phase == "close", 1.5)
-    robot.advance(0.1)
-    assert controller.phase in ("close", "lift") and robot.arms.busy("left_arm")
+    while controller.touch_s == 0.0:  # both pads on the bottle, still standing on the counter
+        robot.advance(0.01)
+    assert controller.phase == "close" and robot.arms.busy("left_arm")
     assert robot.arms.holding("left_arm") == ""
 
 
@@ -151,3 +152,23 @@ def test_the_model_names_what_the_robot_needs_or_the_error_says_what_is_missing(
     with pytest.raises(CarveError) as error:
         MujocoRobot(world(), model)
     assert "does not load" in error.value.message
+
+
+@pytest.mark.parametrize("start", ["home", "table"])
+@pytest.mark.parametrize(("y_m", "arm"), [(0.25, "left_arm"), (-0.25, "right_arm")])
+@pytest.mark.parametrize(("dx_m", "dy_m"), [(-0.02, 0.02), (0.0, 0.0), (0.02, -0.02)])
+def test_the_arm_on_the_bottles_side_grasps_it_from_either_start_within_its_time_bound(
+        start: str, y_m: float, arm: str, dx_m: float, dy_m: float) -> None:
+    contents = {target: dict(fields) for target, fields in load_ini(INI).items()}
+    contents["robot"]["start"] = start
+    contents["bottle"]["x"] = str(float(contents["bottle"]["x"]) + dx_m)
+    contents["bottle"]["y"] = str(y_m + dy_m)
+    robot = MujocoRobot(seed_world(contents, str(INI)))
+    robot.base.drive_to(Pose(0.3, 0.0, 0.0))
+    assert until(robot, robot.base.reached, 1.2) <= 1.2  # GoTo's contract: 12 ticks
+    robot.arms.grasp(arm, "bottle")
+    assert until(robot, lambda: not robot.arms.busy(arm), 1.3) <= 1.2  # Grasp's: 14 ticks
+    assert robot.arms.holding(arm) == "bottle"
+    for _ in range(5):
+        robot.advance(0.1)
+    assert robot.arms.holding(arm) == "bottle"

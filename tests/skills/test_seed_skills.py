@@ -188,7 +188,7 @@ def test_a_skill_given_no_robot_service_address_says_how_to_get_one() -> None:
 
 def test_the_world_is_read_from_the_blackboard_file() -> None:
     world = seed_world(load_ini(INI), str(INI))
-    assert world.places["kitchen"] == Pose(0.3, 0.0, 0.0) and world.objects["bottle"] == (0.6, 0.25, 0.8)
+    assert world.places["kitchen"] == Pose(0.3, 0.0, 0.0) and world.objects["bottle"] == (0.7, 0.25, 0.8)
     assert (world.robot.start, world.robot.max_speed_m_s, world.robot.grasp_s) == ("home", 1.0, 0.2)
 
 
