@@ -55,7 +55,8 @@ def replay_run(trace: Trace, system: System) -> RunReplay:
         try:
             state, result = system.step_result(state, Choices(step.environment, step.leaves), tick=step.tick)
         except ChoiceError as exc:
-            return RunReplay(done, total, "the model does not allow what the run did: " + str(exc).removeprefix("error: "))
+            allowed = str(exc).removeprefix("error: ")
+            return RunReplay(done, total, f"the model does not allow what the run did: {allowed}")
         if result.status.name != step.root:
             return RunReplay(done, total, f"the run's root returned {step.root}, the model's {result.status.name}")
         recorded = [[(e.uid, e.outcome) for e in events] for events in step.passes]

@@ -1,6 +1,6 @@
 """The arm controller: a grasp as a few Cartesian moves of the gripper, by mink's differential IK.
 
-A grasp of an object with one arm (:meth:`ArmController.grasp`) is planned as:
+A grasp of an object with one arm (:meth:`ArmController.start_grasp`) is planned as:
 
 1. *reach check*: the object must be within ``reach_m`` [m] (horizontally) of the
    shoulder and held by no gripper; else the grasp fails after ``PLAN_S`` [s] (a
@@ -18,16 +18,19 @@ A grasp of an object with one arm (:meth:`ArmController.grasp`) is planned as:
 Each move sends the target of a mink ``FrameTask`` on the grasp site along a straight
 line at a speed limit, its orientation turning from the start's to the goal's on the
 way (interpolated on SO(3)); a ``PostureTask`` of low cost pulls the arm toward
-``READY_RAD`` (the elbow bent, the hand ahead), which keeps the solutions on one branch,
-away from the joint limits; every ``IK_PERIOD_S`` [s] one ``solve_ik`` (solver daqp) gives joint
-velocities, with every degree of freedom but the arm's six frozen (``DofFreezingTask``
-as a constraint), the joint limits and ``JOINT_SPEED_RAD_S`` [rad/s] as limits; the base's and objects' state is copied
-into the IK configuration from the physics each time, the arm's from its commanded
-joint positions, which the arm's position servos follow. A move not done within
-``MOVE_TIMEOUT_S`` [s], or a grasp not over within ``GRASP_LIMIT_S`` [s], fails the grasp
-(the gripper opens, the arm stays). Whether the arm *holds* the object is for the
-physics to say (:func:`carve.sim.predicates.holds`); the grasp is over as soon as it
-does, during the lift (the arm goes on lifting).
+``READY_RAD`` (the elbow bent, the hand ahead), which keeps the solutions on one
+branch, away from the joint limits. Every ``IK_PERIOD_S`` [s] one ``solve_ik`` (solver
+daqp) gives joint velocities, with every degree of freedom but the arm's six frozen
+(``DofFreezingTask`` as a constraint), the joint limits and ``JOINT_SPEED_RAD_S``
+[rad/s] as limits; the base's and objects' state is copied into the IK configuration
+from the physics each time, the arm's from its commanded joint positions, which the
+arm's position servos follow.
+
+A move not done within ``MOVE_TIMEOUT_S`` [s], a grasp not over within
+``GRASP_LIMIT_S`` [s] or an IK step without a solution fails the grasp (the gripper
+opens, the arm stays). Whether the arm *holds* the object is for the physics to say
+(:func:`carve.sim.predicates.holds`); the grasp is over as soon as it does, during the
+lift (the arm goes on lifting).
 """
 
 from __future__ import annotations
@@ -36,6 +39,7 @@ import math
 from dataclasses import dataclass
 
 import mink
+import mujoco
 import numpy as np
 
 from carve.sim.scene import Scene
@@ -99,7 +103,8 @@ class ArmController:
         self.ready = np.array([side * q if mirrored else q for q, mirrored in zip(READY_RAD, MIRRORED)])
         # the IK configuration keeps every limited joint inside its range (a frozen joint a
         # hair outside, as a finger pressed on an object is, would make the QP infeasible)
-        limited = [j for j in range(model.njnt) if model.jnt_limited[j] and model.jnt_type[j] in (2, 3)]
+        hinge_or_slide = (int(mujoco.mjtJoint.mjJNT_SLIDE), int(mujoco.mjtJoint.mjJNT_HINGE))
+        limited = [j for j in range(model.njnt) if model.jnt_limited[j] and int(model.jnt_type[j]) in hinge_or_slide]
         self._limited_qpos = np.array([model.jnt_qposadr[j] for j in limited], dtype=int)
         self._lower = np.array([model.jnt_range[j][0] for j in limited])
         self._upper = np.array([model.jnt_range[j][1] for j in limited])
@@ -260,8 +265,15 @@ class ArmController:
         for adr, value in zip(self.ids.qpos, self.ready):
             posture[adr] = value
         self.posture.set_target(posture)
-        velocity = mink.solve_ik(self.configuration, [self.task, self.posture], IK_PERIOD_S, "daqp", damping=1e-3,
-                                 limits=self.limits, constraints=self.constraints)
+        try:
+            velocity = mink.solve_ik(self.configuration, [self.task, self.posture], IK_PERIOD_S, "daqp",
+                                     damping=1e-3, limits=self.limits, constraints=self.constraints)
+        except mink.NoSolutionFound:
+            self.failed = f"the IK found no solution toward the {self.phase} pose"
+            self._move = None
+            self._set_gripper(False)
+            self._enter("idle")
+            return
         step = np.array([velocity[d] for d in self.ids.dofs]) * dt_s
         self.command = np.clip(self.command + step, self.ids.lower_rad, self.ids.upper_rad)
 

@@ -28,8 +28,9 @@ class PhysicsObserver(SeedObserver):
 
     def _place(self) -> str | None:
         base = self.mujoco_robot.base_controller
-        x, y, theta = base.measured()
-        vx, vy, w = base.velocity()
+        with self.mujoco_robot.lock:
+            x, y, theta = base.measured()
+            vx, vy, w = base.velocity()
         if math.hypot(vx, vy) > STILL_M_S or abs(w) > STILL_RAD_S:
             return None
         p = self.world.robot

@@ -128,7 +128,7 @@ def load_scene(world: SeedWorld, path: Path | None = None) -> Scene:
     for name in sorted(world.objects):
         body = _id(model, B, name, path)
         free = [j for j in range(model.njnt) if model.jnt_bodyid[j] == body
-                and model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
+                and int(model.jnt_type[j]) == int(mujoco.mjtJoint.mjJNT_FREE)]
         if not free:
             raise CarveError(f"the MuJoCo body '{name}' has no free joint: it cannot be grasped",
                              SourceLocation(str(path)), expected=f"<freejoint/> in body {name}")

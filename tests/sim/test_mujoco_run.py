@@ -86,8 +86,8 @@ class Phases:
 
 def run(tmp_path: Path, phases: Phases | None = None, **options: object) -> tuple[RunResult, str]:
     out = io.StringIO()
-    the_run = Run(RunOptions(TREE, trace_out=str(tmp_path / "run.jsonl"), quiet=True, **options),  # type: ignore[arg-type]
-                  out, out)
+    settings = RunOptions(TREE, trace_out=str(tmp_path / "run.jsonl"), quiet=True, **options)  # type: ignore[arg-type]
+    the_run = Run(settings, out, out)
     the_run.prepare()
     with the_run:
         if phases is not None:
