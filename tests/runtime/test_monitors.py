@@ -182,10 +182,10 @@ def test_success_without_the_effect_is_caught_at_the_tick_it_is_reported(tmp_pat
 
 
 def test_running_longer_than_max_ticks_is_caught_at_the_answer_too_many(tmp_path: Path) -> None:
-    steps, _ = run(tmp_path, FETCH, "go: R*6, S\ngrasp: R, S")  # GoTo: at most 5 RUNNING answers
+    steps, _ = run(tmp_path, FETCH, "go: R*13, S\ngrasp: R, S")  # GoTo: at most 12 RUNNING answers
     record = final(steps, "contract:go")
-    assert (record.state, record.tick) == ("violated", 6)
-    assert record.detail == "go answered RUNNING 6 times in a row; its contract allows at most 5"
+    assert (record.state, record.tick) == ("violated", 13)
+    assert record.detail == "go answered RUNNING 13 times in a row; its contract allows at most 12"
 
 
 def test_an_outcome_before_min_ticks_is_a_violation(tmp_path: Path) -> None:
@@ -210,7 +210,7 @@ def test_a_monitor_is_pending_while_its_skill_runs(tmp_path: Path) -> None:
     go = [s.monitor("contract:go") for s in steps]
     assert [(r.state, r.tick) for r in go if r is not None] == [
         ("satisfied", 0), ("pending", 1), ("pending", 1), ("satisfied", 3), ("satisfied", 3)]
-    assert go[2] is not None and go[2].detail == "running: 2 of at most 5 RUNNING answers"
+    assert go[2] is not None and go[2].detail == "running: 2 of at most 12 RUNNING answers"
 
 
 def test_a_halt_is_checked_for_its_effects_and_its_acknowledgement(tmp_path: Path) -> None:
