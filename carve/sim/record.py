@@ -137,8 +137,7 @@ def plot_run(path: str, robot: MujocoRobot, poses: Sequence[tuple[float, float, 
     model = robot.scene.model
     for name in ("counter", "table_top", "obstacle"):
         geom = model.geom(name)
-        body = robot.scene.data.xpos[model.geom_bodyid[geom.id]]
-        centre = body + robot.scene.data.geom_xpos[geom.id] - body
+        centre = robot.scene.data.geom_xpos[geom.id]
         if centre[2] < -0.5:
             continue  # the obstacle, out of the way
         sx, sy = float(geom.size[0]), float(geom.size[1])
