@@ -125,17 +125,16 @@ class MujocoRobot:
                 self.steps += n
                 left -= n
                 self._count_down(n)
-                self._note_held()
+                self._note_held(n * self.scene.timestep_s)
                 for listener in self.listeners:
                     listener(self)
 
-    def _note_held(self) -> None:
+    def _note_held(self, dt_s: float) -> None:
         """Tells a closing gripper when its pads touch; a grasp is over once its object is held during the lift."""
         for arm, controller in self.arm_controllers.items():
             if controller.phase == "close":
                 contacts = touching(self.scene, self.scene.objects[controller.target_object])
-                controller.pads_touching(all(f in contacts for f in self.scene.arms[arm].finger_geoms),
-                                         CONTROL_PERIOD_S)
+                controller.pads_touching(all(f in contacts for f in self.scene.arms[arm].finger_geoms), dt_s)
             elif not controller.held and controller.phase in ("lift", "settle") \
                     and self.holding(arm) == controller.target_object:
                 controller.held = True

@@ -37,7 +37,9 @@ ROBOT_SECTION = "robot"
 
 @dataclass(frozen=True)
 class RobotParameters:
-    """The kinematic robot's limits and timings (units in the names)."""
+    """The robot's limits and timings (units in the names): the kinematic robot uses them all, the
+    MuJoCo robot (carve.sim.robot) all but shoulder_offset_m, grasp_s and open_s (its model and arm controller
+    say those)."""
 
     start: str = "home"  # the place it starts at
     max_speed_m_s: float = 1.0  # base speed limit
