@@ -41,7 +41,7 @@ import networkx as nx  # type: ignore[import-untyped, unused-ignore]
 
 from carve.runtime.property_monitors import Monitor, MonitorStatus, monitor_for
 from carve.check.replay import make_trace, violation_detail
-from carve.check.system import Choices, StateView, System, SystemState, tick_cap_for
+from carve.check.system import Choices, Observed, StateView, System, SystemState, tick_cap_for
 from carve.check.verdict import CheckResult, Verdict
 from carve.errors import CarveError
 from carve.model.expr import Expr
@@ -78,6 +78,8 @@ class ExplicitGraph:
         self._views: dict[SystemState, StateView] = {}
         self.deadline: float | None = None
         self.timeout_s: float | None = None
+        #: Why a search on this graph gave up (a state or time limit), once one did.
+        self.gave_up: str | None = None
 
     @property
     def states(self) -> int:
@@ -230,8 +232,20 @@ def _fairness(graph: ExplicitGraph, prop: Property) -> tuple[list[Predicate], li
     return buchi, streett
 
 
+def _induced(pending: nx.DiGraph, nodes: Iterable[Node], first: Callable[[Node], tuple[int, int]]) -> nx.DiGraph:
+    """The subgraph on ``nodes``, built in discovery order (a networkx subgraph view
+    iterates over the node set, whose order changes from run to run)."""
+    part = set(nodes)
+    ordered = sorted(part, key=first)
+    inside = nx.DiGraph()
+    inside.add_nodes_from(ordered)
+    inside.add_edges_from((a, b) for a in ordered for b in pending.successors(a) if b in part)
+    return inside
+
+
 def _fair_part(pending: nx.DiGraph, nodes: set[Node], buchi: list[Predicate],
-               streett: list[tuple[Predicate, Predicate]]) -> set[Node] | None:
+               streett: list[tuple[Predicate, Predicate]], first: Callable[[Node], tuple[int, int]]
+               ) -> set[Node] | None:
     """A strongly connected, non-trivial, fair subset of the component ``nodes``, or None."""
     if len(nodes) == 1:
         only = next(iter(nodes))
@@ -246,17 +260,18 @@ def _fair_part(pending: nx.DiGraph, nodes: set[Node], buchi: list[Predicate],
             unfair.update(node for node in nodes if ticked(node))
     if not unfair:
         return nodes
-    rest = nodes - unfair
-    for component in nx.strongly_connected_components(pending.subgraph(rest)):
-        found = _fair_part(pending, set(component), buchi, streett)
+    rest = _induced(pending, nodes - unfair, first)
+    for component in sorted(nx.strongly_connected_components(rest), key=lambda c: min(map(first, c))):
+        found = _fair_part(pending, set(component), buchi, streett, first)
         if found is not None:
             return found
     return None
 
 
-def _cycle(pending: nx.DiGraph, part: set[Node], entry: Node, targets: list[Node]) -> list[Node]:
+def _cycle(pending: nx.DiGraph, part: set[Node], entry: Node, targets: list[Node],
+           first: Callable[[Node], tuple[int, int]]) -> list[Node]:
     """A cycle from ``entry`` back to it inside ``part``, through every target."""
-    inside = pending.subgraph(part)
+    inside = _induced(pending, part, first)
     cycle = [entry]
     here = entry
     for target in targets:
@@ -305,26 +320,35 @@ def _check_liveness(graph: ExplicitGraph, prop: Property, monitor: Monitor) -> t
             if is_pending and status(after[1]) is MonitorStatus.PENDING:
                 pending.add_edge(node, after)
     buchi, streett = _fairness(graph, prop)
+    # Ties are broken by the order of discovery, never by a set's order (which hash
+    # randomisation changes from run to run): the same input gives the same lasso.
+    found = {node: index for index, node in enumerate(search.depth)}
+
+    def first(node: Node) -> tuple[int, int]:
+        return search.depth[node], found[node]
+
     best: list[Node] | None = None
     loop_start = 0
-    for component in nx.strongly_connected_components(pending):
+    components = sorted((sorted(c, key=first) for c in nx.strongly_connected_components(pending)),
+                        key=lambda c: first(c[0]))
+    for component in components:
         graph.check_time()
-        part = _fair_part(pending, set(component), buchi, streett)
+        part = _fair_part(pending, set(component), buchi, streett, first)
         if part is None:
             continue
         targets: list[Node] = []
         for holds in buchi:
-            targets.append(min((n for n in part if holds(n)), key=lambda n: search.depth[n]))
+            targets.append(min((n for n in part if holds(n)), key=first))
         for _ticked, succeeded in streett:
             successes = [n for n in part if succeeded(n)]
             if successes:
-                targets.append(min(successes, key=lambda n: search.depth[n]))
+                targets.append(min(successes, key=first))
         # the shortest lasso among the entries closest to the initial states
-        for entry in sorted(part, key=lambda n: search.depth[n])[:_ENTRIES]:
+        for entry in sorted(part, key=first)[:_ENTRIES]:
             if best is not None and search.depth[entry] + 2 >= len(best):
                 break
             prefix = search.path(entry)
-            path = prefix + _cycle(pending, part, entry, targets)[1:]
+            path = prefix + _cycle(pending, part, entry, targets, first)[1:]
             if best is None or len(path) < len(best):
                 best, loop_start = path, len(prefix) - 1
     if best is None:
@@ -363,6 +387,7 @@ def _check(graph: ExplicitGraph, prop: Property) -> CheckResult:
                 if detail:
                     reason += f": {detail}"
     except LimitReached as limit:
+        graph.gave_up = limit.reason
         bound = search.checked if search is not None else None
         detail = f"; no violation within the first {bound} ticks" if bound is not None else ""
         if prop.kind is PropertyKind.REACHABLE and bound is not None:
@@ -374,10 +399,12 @@ def _check(graph: ExplicitGraph, prop: Property) -> CheckResult:
 
 def check_explicit(system: System, prop: Property, *, timeout_s: float = DEFAULT_TIMEOUT_S,
                    max_states: int = DEFAULT_MAX_STATES, graph: ExplicitGraph | None = None) -> CheckResult:
-    """Decide ``prop`` on ``system`` by exploring its states (reusing ``graph`` if given)."""
+    """Decide ``prop`` on ``system`` by exploring its states (reusing ``graph`` if given: its
+    system must keep what ``prop`` observes). States keep only what ``prop`` observes."""
     needed = tick_cap_for([prop])
     if graph is None or graph.system.tick_cap < needed:
-        graph = ExplicitGraph(system.with_tick_cap(max(system.tick_cap, needed)), max_states)
+        observed = Observed.by(system.tree, [prop])
+        graph = ExplicitGraph(system.with_tick_cap(max(system.tick_cap, needed)).with_observed(observed), max_states)
     graph.timeout_s = timeout_s
     graph.deadline = time.monotonic() + timeout_s
     try:
@@ -387,16 +414,22 @@ def check_explicit(system: System, prop: Property, *, timeout_s: float = DEFAULT
 
 
 def check_all(system: System, props: Sequence[Property], *, timeout_s: float = DEFAULT_TIMEOUT_S,
-              max_states: int = DEFAULT_MAX_STATES) -> list[CheckResult]:
+              max_states: int = DEFAULT_MAX_STATES, give_up: bool = False) -> list[CheckResult]:
     """Decide every property, sharing one graph among the properties that need the same
-    tick cap (those that do not mention ``tick`` share the smallest graph); ``timeout_s``
-    applies to each property."""
+    tick cap (those that do not mention ``tick`` share the smallest graph), whose states
+    keep what any of them observes; ``timeout_s`` applies to each property. With
+    ``give_up``, once a search on a graph reached a limit, the later properties on that
+    graph are UNKNOWN at once (for a portfolio that tries another engine next)."""
+    observed = Observed.by(system.tree, props)
     graphs: dict[int, ExplicitGraph] = {}
     results = []
     for prop in props:
         cap = max(system.tick_cap, tick_cap_for([prop]))
         graph = graphs.get(cap)
         if graph is None:
-            graph = graphs[cap] = ExplicitGraph(system.with_tick_cap(cap), max_states)
+            graph = graphs[cap] = ExplicitGraph(system.with_tick_cap(cap).with_observed(observed), max_states)
+        if give_up and graph.gave_up is not None:
+            results.append(CheckResult(prop, Verdict.UNKNOWN, ENGINE, None, None, graph.gave_up, 0.0, graph.states))
+            continue
         results.append(check_explicit(graph.system, prop, timeout_s=timeout_s, max_states=max_states, graph=graph))
     return results

@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from carve.check.explicit import ExplicitGraph, LimitReached
-from carve.check.system import System
+from carve.check.system import Observed, System
 from carve.errors import SourceLocation
 from carve.model.contracts import BoundModel
 from carve.model.expr import parse_script
@@ -45,20 +45,21 @@ def lint(tree: Tree, bound: BoundModel, system: System | None = None, max_states
 
 
 def _never_ticked(tree: Tree, system: System, max_states: int) -> list[Lint]:
+    # Observing nothing keeps the graph smallest; the system still collects every node ticked.
+    system = system.with_observed(Observed(frozenset(), conflicts=False, violations=False))
     graph = ExplicitGraph(system, max_states)
-    ticked: set[int] = set()
     todo = list(graph.initial)
     seen = set(todo)
     try:
         while todo:
             state = todo.pop()
-            ticked |= state.observation.ticked
             for after in graph.successors(state):
                 if after not in seen:
                     seen.add(after)
                     todo.append(after)
     except LimitReached:
         return []  # too big to tell: no guesses
+    ticked = system.ever_ticked
     lints = []
     for node in tree.nodes:
         parent = _parent(tree, node)

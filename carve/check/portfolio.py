@@ -35,7 +35,7 @@ from carve.check.pdr import pdr
 from carve.check.replay import guided_replay
 from carve.check.solver import Answer, Deadline
 from carve.check.system import System, tick_cap_for
-from carve.check.verdict import CheckResult, Verdict
+from carve.check.verdict import ENGINES, CheckResult, Verdict
 from carve.errors import CarveError
 from carve.model.contracts import BoundModel
 from carve.model.ir import Tree
@@ -43,7 +43,6 @@ from carve.model.properties import Property, PropertyKind
 from carve.runtime.machine import TickMode
 from carve.translate import TransitionSystem, Unsupported, translate
 
-ENGINES = ("auto", "explicit", "bmc", "kind", "pdr")
 #: The most tickOnce passes the portfolio unrolls before it reports UNKNOWN.
 MAX_PASSES = 64
 #: ``auto``: the explicit engine's share of the budget, and its state limit.
@@ -142,7 +141,9 @@ class _Check:
         if start is not None:
             return self.result(Verdict.VIOLATED, engine, f"a fair loop from tick {start} to tick "
                                                          f"{len(observations) - 1} keeps it pending", trace=trace)
-        return self.result(Verdict.VIOLATED, engine, f"violated at tick {path.ticks}", trace=trace)
+        record = trace.steps[-1].monitor(self.prop.name) if trace.steps else None
+        detail = f": {record.detail}" if record is not None and record.detail else ""
+        return self.result(Verdict.VIOLATED, engine, f"violated at tick {path.ticks}{detail}", trace=trace)
 
     def none_found(self, outcome: Outcome, engine: str) -> CheckResult:
         """No path: a proof (complete), or a bound."""
@@ -242,42 +243,50 @@ class _Check:
         result = check_explicit(self.system(), self.prop, timeout_s=max(budget, 0.01), **kwargs)  # type: ignore[arg-type]
         return result
 
-    def auto(self, timeout_s: float | None) -> CheckResult:
-        share = (timeout_s or 60.0) * AUTO_EXPLICIT_SHARE
-        try:
-            first = self.explicit(timeout_s=share, max_states=AUTO_EXPLICIT_STATES)
-        except CarveError as error:  # e.g. the System raises where BT.CPP would
-            first = self.result(Verdict.UNKNOWN, "explicit", error.message)
-        if first.verdict is not Verdict.UNKNOWN:
-            return _renamed(first, "auto:explicit")
+    def auto(self, timeout_s: float | None, explicit: bool = True) -> CheckResult:
+        if explicit:
+            share = (timeout_s or 60.0) * AUTO_EXPLICIT_SHARE
+            try:
+                first = self.explicit(timeout_s=share, max_states=AUTO_EXPLICIT_STATES)
+            except CarveError as error:  # e.g. the System raises where BT.CPP would
+                first = self.result(Verdict.UNKNOWN, "explicit", error.message)
+            if first.verdict is not Verdict.UNKNOWN:
+                return renamed(first, "auto:explicit")
         try:
             self.ts()
         except Unsupported as unsupported:
-            return _renamed(first, "auto:explicit", f"{first.reason}; {unsupported}")
+            if explicit:
+                return renamed(first, "auto:explicit", f"{first.reason}; {unsupported}")
+            return self.result(Verdict.UNKNOWN, "auto", str(unsupported))
         quick = Deadline(min((timeout_s or 60.0) * AUTO_BMC_SHARE, self.deadline.remaining() or 1e9))
         found = self.bmc(max_depth=AUTO_BMC_DEPTH, deadline=quick)
         if found.verdict in (Verdict.VIOLATED,) or (self.reachable and found.verdict is Verdict.PROVED):
-            return _renamed(found, "auto:bmc")
+            return renamed(found, "auto:bmc")
         proved = self.pdr()
         if proved.verdict is not Verdict.UNKNOWN:
-            return _renamed(proved, "auto:pdr")
+            return renamed(proved, "auto:pdr")
         if not self.deadline.expired():
             induced = self.kind()
             if induced.verdict in (Verdict.PROVED, Verdict.VIOLATED):
-                return _renamed(induced, "auto:kind")
+                return renamed(induced, "auto:kind")
         if found.verdict is Verdict.HOLDS_UP_TO:
-            return _renamed(found, "auto:bmc", f"{found.reason}; PDR: {proved.reason}")
-        return _renamed(proved, "auto:pdr")
+            return renamed(found, "auto:bmc", f"{found.reason}; PDR: {proved.reason}")
+        return renamed(proved, "auto:pdr")
 
 
-def _renamed(result: CheckResult, engine: str, reason: str | None = None) -> CheckResult:
+def renamed(result: CheckResult, engine: str, reason: str | None = None, *, seconds: float | None = None
+            ) -> CheckResult:
+    """``result`` credited to ``engine`` (with another reason or time, when given)."""
     return CheckResult(result.property, result.verdict, engine, result.trace, result.bound,
-                       result.reason if reason is None else reason, result.seconds, result.states)
+                       result.reason if reason is None else reason,
+                       result.seconds if seconds is None else seconds, result.states)
 
 
 def check(tree: Tree, bound: BoundModel, prop: Property, engine: str = "auto", timeout_s: float | None = 30.0,
-          mode: TickMode = TickMode.ONCE, *, period_ms: int = 100, max_depth: int | None = None) -> CheckResult:
-    """Decide one property with ``engine`` within ``timeout_s`` seconds (None: no limit)."""
+          mode: TickMode = TickMode.ONCE, *, period_ms: int = 100, max_depth: int | None = None,
+          explicit: bool = True) -> CheckResult:
+    """Decide one property with ``engine`` within ``timeout_s`` seconds (None: no limit);
+    ``explicit=False`` keeps ``auto`` from trying the explicit engine (it was tried)."""
     if engine not in ENGINES:
         raise CarveError(f"unknown engine '{engine}'", choices=ENGINES)
     started = time.monotonic()
@@ -285,7 +294,7 @@ def check(tree: Tree, bound: BoundModel, prop: Property, engine: str = "auto", t
     if engine == "explicit":
         return work.explicit(timeout_s)
     if engine == "auto":
-        return work.auto(timeout_s)
+        return work.auto(timeout_s, explicit)
     try:
         work.ts()
     except Unsupported as unsupported:
@@ -304,4 +313,5 @@ def check_properties(tree: Tree, bound: BoundModel, props: Sequence[Property], *
     return [check(tree, bound, prop, engine, timeout_s, mode, period_ms=period_ms) for prop in props]
 
 
-__all__ = ["check", "check_properties", "ENGINES", "MAX_PASSES", "is_liveness"]
+__all__ = ["check", "check_properties", "renamed", "ENGINES", "MAX_PASSES", "AUTO_EXPLICIT_SHARE",
+           "AUTO_EXPLICIT_STATES", "is_liveness"]

@@ -24,7 +24,7 @@ from typing import Mapping, Sequence
 
 from carve.errors import CarveError
 from carve.runtime.property_monitors import Monitor, MonitorStatus, monitor_for
-from carve.check.system import Choices, System, SystemState, tick_cap_for
+from carve.check.system import Choices, Observed, System, SystemState, tick_cap_for
 from carve.model.expr import to_source
 from carve.model.ir import Tree
 from carve.model.observables import STATUS_VALUES
@@ -234,8 +234,12 @@ def replay(trace: Trace, system: System, prop: Property) -> ReplayResult:
     """Replay ``trace`` on ``system`` and confirm that it violates ``prop`` (or, for a
     ``reachable`` property, witnesses it). Raises :class:`ChoiceError` when a recorded
     choice is not allowed and :class:`ReplayError` when the replay differs from the
-    record; returns ``confirmed=False`` when the replay does not show the claim."""
-    system = system.with_tick_cap(max(system.tick_cap, tick_cap_for([prop])))
+    record; returns ``confirmed=False`` when the replay does not show the claim.
+
+    States keep what ``prop`` observes (as the explicit engine's do), so a lasso closes
+    where the property cannot tell the states apart."""
+    system = system.with_tick_cap(max(system.tick_cap, tick_cap_for([prop]))).with_observed(
+        Observed.by(system.tree, [prop]))
     if not trace.steps:
         raise ReplayError("the trace has no steps", expected="at least the initial state (tick 0)")
     first = trace.steps[0]

@@ -16,7 +16,10 @@
 Properties are evaluated on the state after each step (and on the initial states, before
 any tick: ``tick == 0``, ``root == IDLE``, nothing ticked). The state keeps the last
 tick's :class:`Observation`, so every observable of :mod:`carve.model.properties` is a
-function of a single state.
+function of a single state. It keeps only what the properties checked read
+(:class:`Observed`): states that differ in nothing else are one state, which keeps the
+graph of an explicit search as small as the properties allow (the tree's semantics never
+read the observation, so the projection merges states without changing any step).
 
 Finite by construction: the clock is stored relative to the timers' deadlines (a state
 has ``now_ms == 0``), a leaf's count of consecutive RUNNING answers saturates where its
@@ -58,15 +61,15 @@ from typing import Callable, Hashable, Iterable, Mapping, Sequence, cast
 
 from carve.errors import CarveError, SourceLocation
 from carve.model.contracts import BoundModel, Contract, LeafKind, Outcome
-from carve.model.expr import (BUILTIN_FUNCTIONS, Compiled, Expr, FloatLiteral, FunctionRegistry, FunctionSpec,
+from carve.model.expr import (BUILTIN_FUNCTIONS, Call, Compiled, Expr, FloatLiteral, FunctionRegistry, FunctionSpec,
                               IntLiteral, Name, ScriptError, common_type, compile_expression, to_source)
 from carve.model.expr import Environment as ExprEnvironment
 from carve.model.expr.ast import children
 from carve.model.expr.errors import Fault
 from carve.model.expr.values import describe, to_bool
 from carve.model.ir import Category, Tree
-from carve.model.observables import NODE_OBSERVABLES, ROOT, STATUS_VALUES, TICK, resolve_node
-from carve.model.properties import Property
+from carve.model.observables import NODE_OBSERVABLES, OBSERVABLE_NAMES, ROOT, STATUS_VALUES, TICK, resolve_node
+from carve.model.properties import Property, PropertyKind
 from carve.model.world import Assignment, Domain, Kind, Variable
 from carve.runtime.engine import Engine, TickResult
 from carve.runtime.machine import LeafContext, TickMode
@@ -75,7 +78,7 @@ from carve.runtime.state import TreeState, Value
 from carve.runtime.status import IDLE, RUNNING, SUCCESS, Status
 from carve.runtime.trace import EnvironmentChoice, LeafChoice
 
-__all__ = ["Choices", "ChoiceError", "Observation", "StateView", "System", "SystemState", "EFFECT_FUNCTIONS",
+__all__ = ["Choices", "ChoiceError", "Observation", "Observed", "StateView", "System", "SystemState", "EFFECT_FUNCTIONS",
            "tick_cap_for",
            "EnvironmentChoice", "LeafChoice"]
 
@@ -362,11 +365,55 @@ def _mentions(expr: Expr, name: str) -> bool:
     return any(_mentions(child, name) for child in children(expr))
 
 
+def _names(expr: Expr) -> set[str]:
+    found = {expr.key} if isinstance(expr, Name) else set()
+    for child in children(expr):
+        found |= _names(child)
+    return found
+
+
 def _largest_literal(expr: Expr) -> int:
     own = 0
     if isinstance(expr, (IntLiteral, FloatLiteral)):
         own = int(abs(expr.value)) + 1
     return max([own] + [_largest_literal(child) for child in children(expr)])
+
+
+@dataclass(frozen=True)
+class Observed:
+    """What a state keeps of its tick's :class:`Observation` (the root's status and the
+    tick count always): the per-node parts (last status, ticked, halted, started,
+    succeeded) of ``nodes`` only (None: of every node), the resource ``conflicts`` and the
+    precondition ``violations`` only when asked."""
+
+    nodes: frozenset[int] | None = None
+    conflicts: bool = True
+    violations: bool = True
+
+    @staticmethod
+    def by(tree: Tree, properties: Iterable[Property]) -> Observed:
+        """Exactly what ``properties`` read (their formulas and fairness assumptions)."""
+        nodes: set[int] = set()
+        conflicts = violations = False
+        for prop in properties:
+            conflicts |= prop.kind is PropertyKind.RESOURCE_EXCLUSION
+            violations |= prop.kind is PropertyKind.PRECONDITIONS
+            for expr in (prop.formula, prop.trigger, prop.response, *(f.formula for f in prop.fairness)):
+                if expr is not None:
+                    nodes |= _observed_nodes(tree, expr)
+            nodes |= {resolve_node(tree, f.leaf, f.location) for f in prop.fairness if f.leaf is not None}
+        return Observed(frozenset(nodes), conflicts, violations)
+
+
+def _observed_nodes(tree: Tree, expr: Expr) -> set[int]:
+    found: set[int] = set()
+    if isinstance(expr, Call) and expr.func in OBSERVABLE_NAMES:
+        arg = expr.args[0] if expr.args else None
+        if isinstance(arg, Name):  # a loaded property names a uid; one made in code may name a node
+            found.add(int(arg.key) if arg.key.isdigit() else resolve_node(tree, arg.key))
+    for child in children(expr):
+        found |= _observed_nodes(tree, child)
+    return found
 
 
 # --- the system --------------------------------------------------------------------------------
@@ -382,12 +429,17 @@ class System:
     """A tree with its bound contracts and world, as a finite transition system.
 
     ``mode`` is how the root is ticked, ``period_ms`` the simulated time between root
-    ticks (timers read it); ``tick_cap`` how far the ``tick`` observable is exact.
+    ticks (timers read it); ``tick_cap`` how far the ``tick`` observable is exact;
+    ``observed`` what states keep of their tick's observation (default: everything).
+    ``ever_ticked`` collects every node ticked by any step computed so far, whatever is
+    observed.
     """
 
     def __init__(self, tree: Tree, bound: BoundModel, mode: TickMode = TickMode.ONCE, period_ms: int = 100, *,
-                 tick_cap: int = 0) -> None:
+                 tick_cap: int = 0, observed: Observed = Observed()) -> None:
         self.tree = tree
+        self.observed = observed
+        self.ever_ticked: set[int] = set()
         self.bound = bound
         self.mode = mode
         self.period_ms = period_ms
@@ -403,9 +455,12 @@ class System:
         self.enums: dict[str, int] = dict(tree.enums) | STATUS_VALUES
         self.contracts: dict[int, Contract] = dict(bound.contracts)
         self.external = frozenset(uid for uid in bound.assumed) | frozenset(self.contracts)
-        self._compiled: dict[Expr, Compiled] = {}
+        # by id: hashing an expression walks it, and this runs for every leaf answer; the
+        # entry keeps the expression, so an id reused after it was freed is never taken for it
+        self._compiled: dict[int, tuple[Expr, Compiled]] = {}
         self._uids: dict[str, int] = {}
         self._resources = {uid: c.resources for uid, c in self.contracts.items() if c.resources}
+        self._plans: dict[int, _LeafPlan] = {}
         self._caps = {uid: (c.max_ticks if c.max_ticks is not None else c.min_ticks)
                       for uid, c in self.contracts.items()}
         # Timers: deadlines are stored relative to the clock, which then always reads 0.
@@ -444,7 +499,13 @@ class System:
         """The same system with ``tick`` exact up to ``tick_cap``."""
         if tick_cap == self.tick_cap:
             return self
-        return System(self.tree, self.bound, self.mode, self.period_ms, tick_cap=tick_cap)
+        return System(self.tree, self.bound, self.mode, self.period_ms, tick_cap=tick_cap, observed=self.observed)
+
+    def with_observed(self, observed: Observed) -> System:
+        """The same system with states that keep ``observed`` of their observation."""
+        if observed == self.observed:
+            return self
+        return System(self.tree, self.bound, self.mode, self.period_ms, tick_cap=self.tick_cap, observed=observed)
 
     # --- states -------------------------------------------------------------------------------
 
@@ -590,11 +651,11 @@ class System:
         return StateView(self, state)
 
     def _compile(self, expr: Expr) -> Compiled:
-        code = self._compiled.get(expr)
-        if code is None:
-            code = compile_expression(expr, functions=self.functions)
-            self._compiled[expr] = code
-        return code
+        entry = self._compiled.get(id(expr))
+        if entry is None or entry[0] is not expr:
+            entry = (expr, compile_expression(expr, functions=self.functions))
+            self._compiled[id(expr)] = entry
+        return entry[1]
 
     # --- one step -------------------------------------------------------------------------------
 
@@ -635,9 +696,11 @@ class System:
             last[uid] = status
             if status == SUCCESS:
                 succeeded.add(uid)
+        self.ever_ticked.update(last)
         statuses = new_tree.status
         conflicts: list[tuple[str, int, int]] = []
-        if self._resources:
+        observed = self.observed
+        if self._resources and observed.conflicts:
             holders: dict[str, list[int]] = {}
             for uid, resources in self._resources.items():
                 if statuses[uid] == RUNNING:
@@ -656,9 +719,14 @@ class System:
         running = tuple(sorted((uid, count) for uid, count in oracle.counts.items()
                                if count and statuses[uid] == RUNNING))
         tick = min(state.observation.tick + 1, self.tick_cap + 1)
-        observation = Observation(int(result.status), tuple(sorted(last.items())), frozenset(last),
-                                  frozenset(result.halted), started, frozenset(succeeded), tick,
-                                  tuple(oracle.violations), tuple(conflicts))
+        halted = frozenset(result.halted)
+        kept = observed.nodes
+        if kept is not None:
+            last = {uid: status for uid, status in last.items() if uid in kept}
+            halted, started, succeeded = halted & kept, started & kept, succeeded & kept
+        observation = Observation(int(result.status), tuple(sorted(last.items())), frozenset(last), halted, started,
+                                  frozenset(succeeded), tick, tuple(oracle.violations) if observed.violations else (),
+                                  tuple(conflicts))
         new_state = SystemState(self._advance(new_tree), tuple(sorted(world.items())), running, observation)
         return _StepOutcome(new_state, result, Choices(tuple(environment), tuple(oracle.records)))
 
@@ -718,9 +786,35 @@ class System:
             return f"leaf {node.name} ({node.location})"
         return f"the contract of {contract.leaf_id} ({contract.location}) for leaf {node.name} ({node.location})"
 
-    def _truth(self, expr: Expr, env: _Env, what: str, location: SourceLocation | None = None) -> bool:
+    def _plan(self, uid: int, category: Category) -> _LeafPlan:
+        plan = self._plans.get(uid)
+        if plan is not None:
+            return plan
+        contract = self.contracts.get(uid)
+        what = self.leaf_description(uid)
+        if contract is None:
+            plan = _LeafPlan(None, what, _ANY_CONDITION if category is Category.CONDITION else _ANY_ACTION,
+                             None, (), {}, None, (), 0)
+        else:
+            returns = contract.returns if contract.kind is LeafKind.CONDITION else None
+            fixed = _ANY_CONDITION if contract.kind is LeafKind.CONDITION and returns is None and \
+                not contract.outcomes else None
+            outcomes = tuple((_LETTER[o.status], i, o, None if o.when is None else self._compile(o.when))
+                             for i, o in enumerate(contract.outcomes))
+            # a `returns` is a pure function of the names it reads (contracts have no observables
+            # and no any_of there), so its value is remembered by theirs
+            reads = tuple(sorted(_names(returns))) if returns is not None else ()
+            plan = _LeafPlan(contract, what, fixed, None if returns is None else self._compile(returns), reads, {},
+                             None if contract.requires is None else self._compile(contract.requires), outcomes,
+                             self._caps[uid])
+        self._plans[uid] = plan
+        return plan
+
+    def _truth(self, expr: Expr, env: _Env, what: str, location: SourceLocation | None = None,
+               code: Compiled | None = None) -> bool:
+        """Whether ``expr`` (compiled as ``code``, when given) holds; errors name ``what``."""
         try:
-            value = self._compile(expr)(env)
+            value = (code or self._compile(expr))(env)
             return value if value is True or value is False else to_bool(value)
         except ScriptError as exc:
             raise CarveError(f"{what}: cannot evaluate '{to_source(expr)}': {exc.message}", location) from None
@@ -732,14 +826,15 @@ class System:
 
     def _assign(self, assignment: Assignment, world: dict[str, Value], board: dict[str, Value], picks: list[Value],
                 decider: _Decider, what: str) -> None:
-        where = f"{what}, '{assignment.target} := {to_source(assignment.value)}'"
+        def where() -> str:  # only for messages: built when one is needed
+            return f"{what}, '{assignment.target} := {to_source(assignment.value)}'"
 
         def pick(options: Sequence[Value]) -> Value:
             distinct: list[Value] = []
             for option in options:
                 if _typed(option) not in [_typed(d) for d in distinct]:
                     distinct.append(option)
-            k = decider.choose([("pick", *_typed(option)) for option in distinct], f"the any_of of {where}")
+            k = decider.choose([("pick", *_typed(option)) for option in distinct], f"the any_of of {where()}")
             picks.append(distinct[k])
             return distinct[k]
 
@@ -751,13 +846,13 @@ class System:
         try:
             value = self._compile(assignment.value)(env)
         except ScriptError as exc:
-            raise CarveError(f"{where}: {exc.message}", assignment.location) from None
+            raise CarveError(f"{where()}: {exc.message}", assignment.location) from None
         except KeyError as exc:
-            raise CarveError(f"{where}: the name {exc} is neither a world variable nor a set blackboard entry",
+            raise CarveError(f"{where()}: the name {exc} is neither a world variable nor a set blackboard entry",
                              assignment.location, choices=list(self.variables)) from None
         coerced = _coerce(variable.domain, value)
         if coerced is None:
-            raise CarveError(f"{where} gives {describe(value)}, outside the domain {variable.domain} of "
+            raise CarveError(f"{where()} gives {describe(value)}, outside the domain {variable.domain} of "
                              f"'{variable.name}'", assignment.location, expected=f"a value of {variable.domain}",
                              found=describe(value))
         if variable.blackboard:
@@ -774,14 +869,14 @@ class StateView:
     def __init__(self, system: System, state: SystemState) -> None:
         self.system = system
         self.state = state
-        self._cache: dict[Expr, bool] = {}
+        self._cache: dict[int, tuple[Expr, bool]] = {}  # by id, as System._compiled
 
     def holds(self, expr: Expr) -> bool:
-        cached = self._cache.get(expr)
-        if cached is None:
-            cached = self.system.holds(expr, self.state)
-            self._cache[expr] = cached
-        return cached
+        cached = self._cache.get(id(expr))
+        if cached is None or cached[0] is not expr:
+            cached = (expr, self.system.holds(expr, self.state))
+            self._cache[id(expr)] = cached
+        return cached[1]
 
     @property
     def root(self) -> int:
@@ -802,10 +897,30 @@ class StateView:
         return uid in self.state.observation.succeeded
 
 
+@dataclass(frozen=True, slots=True)
+class _LeafPlan:
+    """What the answers of one leaf need, compiled once (:meth:`System._plan`)."""
+
+    contract: Contract | None
+    what: str  # how messages name the leaf
+    fixed: tuple[tuple[str, int | None, Outcome | None], ...] | None  # options that never depend on the state
+    returns: Compiled | None  # a condition's `returns`
+    returns_reads: tuple[str, ...]  # the names `returns` reads
+    returns_memo: dict[tuple[tuple[type, Value], ...], bool]  # its value by the values of those names
+    requires: Compiled | None
+    outcomes: tuple[tuple[str, int, Outcome, Compiled | None], ...]  # (letter, index, outcome, compiled `when`)
+    run_cap: int  # RUNNING answers counted up to this
+
+
+_ANY_CONDITION = (("S", None, None), ("F", None, None))
+_ANY_ACTION = (("S", None, None), ("F", None, None), ("R", None, None))
+_FAILS: tuple[tuple[str, int | None, Outcome | None], ...] = (("F", None, None),)
+
+
 class _Oracle:
     """The external leaves of one step: answers as the contracts allow, as the decider says."""
 
-    __slots__ = ("system", "world", "counts", "decider", "records", "violations", "board", "machine_status")
+    __slots__ = ("system", "world", "counts", "decider", "records", "violations", "board", "machine_status", "env")
 
     def __init__(self, system: System, world: dict[str, Value], counts: dict[int, int], decider: _Decider) -> None:
         self.system = system
@@ -816,53 +931,58 @@ class _Oracle:
         self.violations: list[int] = []
         self.board = system.engine.machine.blackboard
         self.machine_status = system.engine.machine.status
+        self.env = _Env(system, world, self.board)  # world and board change in place
 
-    def _options(self, uid: int, contract: Contract | None, category: Category, count: int,
-                 env: _Env, what: str) -> list[tuple[str, int | None, Outcome | None]]:
-        if contract is None:
-            if category is Category.CONDITION:
-                return [("S", None, None), ("F", None, None)]
-            return [("S", None, None), ("F", None, None), ("R", None, None)]
-        if contract.kind is LeafKind.CONDITION and contract.returns is not None:
-            holds = self.system._truth(contract.returns, env, what, contract.location)
-            return [("S" if holds else "F", None, None)]
-        if contract.kind is LeafKind.CONDITION and not contract.outcomes:
-            return [("S", None, None), ("F", None, None)]
+    def _options(self, plan: _LeafPlan, count: int) -> Sequence[tuple[str, int | None, Outcome | None]]:
+        if plan.fixed is not None:
+            return plan.fixed
+        contract = plan.contract
+        assert contract is not None
+        truth = self.system._truth
+        if plan.returns is not None:
+            assert contract.returns is not None
+            get = self.env.get
+            try:
+                key = tuple((type(value), value) for value in map(get, plan.returns_reads))
+            except KeyError:  # an unset entry: the evaluation says so
+                key = None
+            holds = plan.returns_memo.get(key) if key is not None else None
+            if holds is None:
+                holds = truth(contract.returns, self.env, plan.what, contract.location, plan.returns)
+                if key is not None:
+                    plan.returns_memo[key] = holds
+            return _ANY_CONDITION[0:1] if holds else _ANY_CONDITION[1:2]
         options: list[tuple[str, int | None, Outcome | None]] = []
         if count >= contract.min_ticks:
-            for index, outcome in enumerate(contract.outcomes):
-                if outcome.when is None or self.system._truth(outcome.when, env, what, outcome.location):
-                    options.append((_LETTER[outcome.status], index, outcome))
+            for letter, index, outcome, when in plan.outcomes:
+                if when is None or truth(cast(Expr, outcome.when), self.env, plan.what, outcome.location, when):
+                    options.append((letter, index, outcome))
         if contract.can_run and (contract.max_ticks is None or count < contract.max_ticks):
             options.append(("R", None, None))
-        if not options:  # no outcome possible: the leaf fails (carve verify warns about the gap)
-            options.append(("F", None, None))
-        return options
+        return options or _FAILS  # no outcome possible: the leaf fails (carve verify warns about the gap)
 
     def tick(self, context: LeafContext) -> Status:
-        node = context.node
-        uid = node.uid
+        uid = context.node.uid
         system = self.system
-        contract = system.contracts.get(uid)
+        plan = system._plan(uid, context.node.category)
+        contract = plan.contract
         before = self.machine_status[uid]
         count = self.counts.get(uid, 0) if before == RUNNING else 0
-        env = _Env(system, self.world, self.board)
-        what = system.leaf_description(uid)
-        if contract is not None:
-            if before == IDLE and contract.requires is not None and \
-                    not system._truth(contract.requires, env, what, contract.location):
+        if plan.requires is not None and before == IDLE:
+            assert contract is not None and contract.requires is not None
+            if not system._truth(contract.requires, self.env, plan.what, contract.location, plan.requires):
                 self.violations.append(uid)
-        options = self._options(uid, contract, node.category, count, env, what)
-        k = self.decider.choose([("leaf", uid, letter, index) for letter, index, _ in options], what)
+        options = self._options(plan, count)
+        k = self.decider.choose([("leaf", uid, letter, index) for letter, index, _ in options], plan.what)
         letter, index, outcome = options[k]
         picks: list[Value] = []
         if outcome is not None:
             for assignment in outcome.effects:
-                system._assign(assignment, self.world, self.board, picks, self.decider, what)
+                system._assign(assignment, self.world, self.board, picks, self.decider, plan.what)
         self.records.append(LeafChoice(uid, letter, index, tuple(picks)))
         if contract is not None:
             if letter == "R":
-                self.counts[uid] = min(count + 1, system._caps[uid])
+                self.counts[uid] = min(count + 1, plan.run_cap)
             else:
                 self.counts.pop(uid, None)
         return _STATUS_OF_LETTER[letter]

@@ -20,6 +20,9 @@ from carve.model.properties import Property
 from carve.runtime.trace import Trace
 
 
+#: The engines of ``carve verify --engine`` (see :mod:`carve.check.portfolio`).
+ENGINES = ("auto", "explicit", "bmc", "kind", "pdr")
+
 class Verdict(enum.Enum):
     PROVED = "proved"
     VIOLATED = "violated"

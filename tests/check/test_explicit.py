@@ -131,10 +131,11 @@ def test_an_invariant_that_holds_is_proved_with_the_number_of_states() -> None:
     t, bound = retry_loop()
     result = check_explicit(System(t, bound), prop(K.INVARIANT, formula_text="!running(ask)"))
     assert result.verdict is Verdict.PROVED and result.trace is None
-    # the initial state; per value of `holding`: grasp RUNNING (just started or not) and
-    # the tree done with SUCCESS (only with holding) or FAILURE, after a grasp that
-    # started in this tick or earlier: 1 + 4 + 6
-    assert result.states == 11 and result.passed
+    # states keep only what the property observes (ask's last status): the initial
+    # state; per value of `holding`, the grasp RUNNING and the tree done with FAILURE (ask
+    # returned SUCCESS inside its ForceFailure); with holding, the tree done with
+    # SUCCESS: 1 + 2 + 2 + 1
+    assert result.states == 6 and result.passed
 
 
 def test_a_violated_precedence_gives_a_shortest_trace() -> None:
@@ -220,9 +221,9 @@ def test_the_state_limit_is_unknown_with_the_ticks_checked_so_far() -> None:
     t = tree('<Sequence><Count name="count"/><Count name="again"/></Sequence>')
     bound = bind(t, {"Count": contract("Count", outcomes=[("SUCCESS", None, [("n", "any_of(0, 1, 2, 3, 4, 5)")])])},
                  [integer("n", 0, 5)])
-    result = check_explicit(System(t, bound), prop(K.INVARIANT, formula_text="n >= 0"), max_states=30)
-    assert result.verdict is Verdict.UNKNOWN and "max_states=30" in result.reason and not result.passed
-    assert result.bound == 1 and result.states is not None and result.states <= 30
+    result = check_explicit(System(t, bound), prop(K.INVARIANT, formula_text="n >= 0"), max_states=15)
+    assert result.verdict is Verdict.UNKNOWN and "max_states=15" in result.reason and not result.passed
+    assert result.bound == 1 and result.states is not None and result.states <= 15
 
 
 # --- random systems ----------------------------------------------------------------------------
