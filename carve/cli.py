@@ -7,6 +7,7 @@ import os
 import sys
 from typing import Sequence
 
+from carve.check.verdict import ENGINES
 from carve.errors import CarveError
 
 
@@ -164,8 +165,9 @@ def build_parser() -> argparse.ArgumentParser:
     verify = commands.add_parser("verify", help="prove or refute the properties of a tree with its contracts")
     verify.add_argument("tree", help="BehaviorTree.CPP XML file")
     verify.add_argument("properties", help="properties YAML file (it names the contracts it uses)")
-    verify.add_argument("--engine", default="auto", choices=("auto", "explicit"),
-                        help="model-checking engine (default: auto)")
+    verify.add_argument("--engine", default="auto", choices=ENGINES,
+                        help="auto (explicit states, then BMC, PDR and k-induction), explicit, bmc (bounded: "
+                             "shortest counterexamples), kind (k-induction), pdr (Z3 Spacer) (default: auto)")
     verify.add_argument("--timeout", type=float, default=30.0, help="time limit per property in [s] (default 30)")
     verify.add_argument("--mode", default="once", choices=("once", "exactly"), help="BT.CPP tick mode")
     verify.add_argument("--format", default="text", choices=("text", "sarif", "junit"), help="report format")
