@@ -78,7 +78,7 @@ contracts:
     description: Drives the base to a named place; fails when the way is blocked.
     resources: [base]
     # 1.2 s at 10 Hz: the MuJoCo base drives the 0.3 m from home to the kitchen and stops
-    # in 0.9 s (1 m/s, 2 m/s^2), the kinematic robot in 0.3 s
+    # in 0.9 s (1 m/s, 2 m/s^2; 1.1 s from the table), the kinematic robot in 0.3 s
     running: {min_ticks: 1, max_ticks: 12}
     outcomes:
       - status: SUCCESS
@@ -93,8 +93,8 @@ contracts:
     kind: action
     description: Grasps the target with the arm named by resources; the grasp may slip.
     resources: [$resources]
-    # the MuJoCo arm gives up a grasp not over within 1.2 s (reach, approach, close, lift:
-    # about 1 s when it holds), the kinematic gripper closes in 0.2 s
+    # the MuJoCo arm gives up a grasp not over within 1.25 s (raise, reach, approach, close,
+    # lift: about 1 s when it holds), the kinematic gripper closes in 0.2 s
     running: {min_ticks: 1, max_ticks: 14}
     requires: robot_at == kitchen && ${target}_found
     outcomes:
