@@ -161,6 +161,13 @@ class Run:
             from carve.sim.faults import check_fault
 
             check_fault(options.fault)
+        if options.record is not None and Path(options.record).suffix.lower() not in ("", ".mp4", ".gif"):
+            raise CarveError(f"--record {options.record}: not a video file nor a directory",
+                             expected="a .mp4 or .gif file, or a directory (PNG frames)",
+                             found=Path(options.record).suffix, choices=(".mp4", ".gif"))
+        if options.plot is not None and Path(options.plot).suffix.lower() not in (".png", ".svg", ".pdf"):
+            raise CarveError(f"--plot {options.plot}: not an image file", expected="a .png, .svg or .pdf file",
+                             found=Path(options.plot).suffix or "(no suffix)", choices=(".png", ".svg", ".pdf"))
         self.options = options
         self.out = out or sys.stdout
         self.err = err or sys.stderr

@@ -165,6 +165,10 @@ def test_an_unknown_fault_or_robot_is_bad_input_naming_the_choices() -> None:
     assert code == 2 and "valid choices: kinematic, mujoco" in err
     code, _, err = carve("run", TREE, "--robot", "kinematic", "--record", "x.mp4")
     assert code == 2 and "--record needs the MuJoCo robot" in err
+    code, _, err = carve("run", TREE, "--record", "run.avi")
+    assert code == 2 and "not a video file nor a directory" in err and "valid choices: .gif, .mp4" in err
+    code, _, err = carve("run", TREE, "--plot", "plot.txt")
+    assert code == 2 and "not an image file" in err
     code, _, err = carve("run", TREE, "--scene", "sim/nowhere.xml")
     assert code == 2 and "no MuJoCo model at sim/nowhere.xml" in err and "Traceback" not in err
 
