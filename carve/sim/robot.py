@@ -167,10 +167,13 @@ class MujocoRobot:
                      if holds(self.scene, arm, obj, self.support_z_m[obj])), "")
 
     def busy(self, arm: str) -> bool:
-        """The arm's gripper is moving; a grasp is over once its object is held (the lift goes on)."""
+        """The arm's gripper is moving: a grasp is over once its object is held (the lift goes on), an
+        opening once the gripper holds nothing (the fingers go on opening)."""
         controller = self.arm_controllers.get(arm)
         if controller is None or not controller.busy():
             return False
+        if controller.phase == "open":
+            return self.holding(arm) != ""
         return not controller.held
 
     def grasp(self, arm: str, obj: str) -> None:

@@ -252,3 +252,19 @@ def test_plot_alone_renders_nothing_but_draws_the_path_and_the_timeline(tmp_path
     plot = tmp_path / "plot.png"
     code, out, _ = carve("run", TREE, "--plot", str(plot), "--trace-out", str(tmp_path / "t.jsonl"), "--quiet")
     assert code == 0 and plot.stat().st_size > 10_000 and "recording:" not in out
+
+
+def test_the_robot_carries_the_bottle_home_and_lets_go_of_it_in_the_tick_release_succeeds(tmp_path: Path) -> None:
+    out = io.StringIO()
+    the_run = Run(RunOptions("tests/sim/trees/fetch_and_release.xml", blackboard=str(INI),
+                             skills_config="trees/fetch_bottle.skills.yaml",
+                             properties="tests/sim/trees/fetch_and_release.yaml", trace_out=str(tmp_path / "r.jsonl"),
+                             quiet=True), out, out)
+    the_run.prepare()
+    with the_run:
+        result = the_run.execute()
+    assert result.exit_code == 0 and not result.violations, out.getvalue()
+    worlds = {step.tick: dict(step.world) for step in result.steps}
+    release = next(tick for tick, event in leaf_events(result) if event == "release:S")
+    assert worlds[release - 1]["holding"] == "left_arm" and worlds[release - 1]["robot_at"] == "home"
+    assert worlds[release]["holding"] == "nothing" and worlds[release]["bottle_held"] is False
