@@ -18,7 +18,10 @@ properties, fetched once per target and root tick. Printed:
   server, a handler answering BT_RUNNING), in rounds back to back and in rounds paced
   at the executor's period (as an executor calls them: an idle pause between two rounds
   makes each round slower), and carve's overhead as the ratio of the medians, against
-  each (goal < 2x).
+  each (goal < 2x);
+- the CPU time per root tick [ms], of this process and of the server processes, for
+  carve and for the paced bare rounds: what the ticks cost whatever else the machine
+  runs (the times above include waiting for a CPU).
 
     python benchmarks/executor_period.py [--seconds 60] [--leaves 50] [--period-ms 10] [--targets K]
 """
@@ -32,6 +35,7 @@ import socket
 import statistics
 import time
 from multiprocessing.queues import Queue
+from pathlib import Path
 from typing import Any
 
 from thriftpy2.rpc import make_client, make_server
@@ -144,6 +148,31 @@ def _stats_ms(samples: list[float]) -> tuple[float, float, float]:
             ordered[-1] * 1000)
 
 
+def _cpu_s(pids: list[int]) -> float:
+    """The CPU time [s] the processes ``pids`` have used (user + system)."""
+    total = 0
+    for pid in pids:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(") ", 1)[1].split()
+        total += int(fields[11]) + int(fields[12])
+    return total / os.sysconf("SC_CLK_TCK")
+
+
+class CpuMeter:
+    """CPU time [s] of this process and of ``servers``, summed over the measured stretches."""
+
+    def __init__(self, servers: list[int]) -> None:
+        self.servers = servers
+        self.client_s = 0.0
+        self.servers_s = 0.0
+
+    def __enter__(self) -> None:
+        self._start = time.process_time(), _cpu_s(self.servers)
+
+    def __exit__(self, *exc: object) -> None:
+        self.client_s += time.process_time() - self._start[0]
+        self.servers_s += _cpu_s(self.servers) - self._start[1]
+
+
 def bare_rounds(ports: list[int], leaves: int, rounds: int, period_ms: int = 0) -> list[float]:
     """[s] per round of ``leaves`` bare thriftpy2 request_tick calls, back to back; the rounds
     back to back too, or (``period_ms`` > 0) each starting a period [ms] after the previous one."""
@@ -207,15 +236,21 @@ def main() -> None:
         timed = Timed(monitor)
         ticks = int(args.seconds * 1000 / args.period_ms)
         half = args.bare_rounds // 2
+        pids = [process.pid for process in processes if process.pid is not None]
+        carve_cpu, bare_cpu = CpuMeter(pids[:args.servers] + pids[2 * args.servers:]), \
+            CpuMeter(pids[args.servers:2 * args.servers])
         bare_before = bare_rounds(bare_ports, args.leaves, half)
-        paced_before = bare_rounds(bare_ports, args.leaves, half, args.period_ms)
+        with bare_cpu:
+            paced_before = bare_rounds(bare_ports, args.leaves, half, args.period_ms)
         if monitor is not None:
             monitor.start()
         executor = Executor(tree, recording if monitor is not None else leaves, args.period_ms, clock=WallClock(),
                             observers=[timed], max_ticks=ticks)
-        summary = executor.run()
+        with carve_cpu:
+            summary = executor.run()
         bare_after = bare_rounds(bare_ports, args.leaves, args.bare_rounds - half)
-        paced_after = bare_rounds(bare_ports, args.leaves, args.bare_rounds - half, args.period_ms)
+        with bare_cpu:
+            paced_after = bare_rounds(bare_ports, args.leaves, args.bare_rounds - half, args.period_ms)
         faults = len(leaves.faults)
         violated = [v.name for v in monitor.board.violated()] if monitor is not None else []
     finally:
@@ -246,6 +281,12 @@ def main() -> None:
     for against, bare in (("back-to-back", bare_median), ("paced", paced_median)):
         ratio = median / bare
         print(f"carve's overhead: {ratio:.2f}x the {against} bare calls (goal < 2x: {'met' if ratio < 2 else 'NOT met'})")
+    rounds = len(paced_before) + len(paced_after)
+    carve_ms = [carve_cpu.client_s * 1000 / summary.ticks, carve_cpu.servers_s * 1000 / summary.ticks]
+    bare_ms = [bare_cpu.client_s * 1000 / rounds, bare_cpu.servers_s * 1000 / rounds]
+    print(f"CPU per root tick: carve {sum(carve_ms):.2f} ms (this process {carve_ms[0]:.2f}, servers {carve_ms[1]:.2f}); "
+          f"bare thriftpy2 {sum(bare_ms):.2f} ms (client {bare_ms[0]:.2f}, servers {bare_ms[1]:.2f}): "
+          f"{sum(carve_ms) / sum(bare_ms):.2f}x")
 
 
 if __name__ == "__main__":
