@@ -16,11 +16,13 @@ A grasp of an object with one arm (:meth:`ArmController.start_grasp`) is planned
 5. *lift* by ``LIFT_M`` [m], then wait ``SETTLE_S`` [s] (a slipping object falls out).
 
 Each move sends the target of a mink ``FrameTask`` on the grasp site along a straight
-line at a speed limit, its orientation turning from the start's to the goal's on the
+line at a speed limit (in the base's frame: a held object goes with the base when it
+drives), its orientation turning from the start's to the goal's on the
 way (interpolated on SO(3)); a ``PostureTask`` of low cost pulls the arm toward
 ``READY_RAD`` (the elbow bent, the hand ahead), which keeps the solutions on one
 branch, away from the joint limits. Every ``IK_PERIOD_S`` [s] one ``solve_ik`` (solver
-daqp) gives joint velocities, with every degree of freedom but the arm's six frozen
+daqp) gives joint velocities (integrated into the servos' setpoints every control step
+until the next solve), with every degree of freedom but the arm's six frozen
 (``DofFreezingTask`` as a constraint), the joint limits and ``JOINT_SPEED_RAD_S``
 [rad/s] as limits; the base's and objects' state is copied into the IK configuration
 from the physics each time, the arm's from its commanded joint positions, which the
@@ -44,7 +46,7 @@ import numpy as np
 
 from carve.sim.scene import Scene
 
-IK_PERIOD_S = 0.02
+IK_PERIOD_S = 0.04
 PLAN_S = 0.1
 RAISE_M = 0.22
 PREGRASP_M = 0.1
@@ -72,6 +74,8 @@ GRIPPER_CLOSED_M = 0.05
 
 @dataclass
 class _Move:
+    """A straight move of the grasp site, in the base's frame (it goes with the base when that drives)."""
+
     start: np.ndarray  # grasp site position [m] at the start of the move
     goal: np.ndarray
     rotation: np.ndarray  # 3x3 target orientation of the grasp site at the goal
@@ -118,6 +122,7 @@ class ArmController:
         self.failed = ""  # why the last grasp failed ("" if it did not)
         self._move: _Move | None = None
         self._ik_s = 0.0
+        self._velocity = np.zeros(len(self.ids.dofs))  # [rad/s] of the arm's joints, from the last solve
         self.gripper_closed = False
 
     # -- commands -----------------------------------------------------------------------------
@@ -164,10 +169,20 @@ class ArmController:
         a = np.array([direction[0] / norm, direction[1] / norm, 0.0]) if norm > 1e-9 else np.array([1.0, 0.0, 0.0])
         z = np.array([0.0, 0.0, 1.0])
         rotation = np.column_stack([a, np.cross(z, a), z])
-        self._move = _Move(self._site(), goal, rotation, speed_m_s, self._site_rotation())
+        turn, _ = self._base_frame()
+        site_rotation = np.array(self.scene.data.site_xmat[self.ids.grasp_site]).reshape(3, 3)
+        self._move = _Move(self._to_base(self._site()), self._to_base(goal), turn.T @ rotation, speed_m_s,
+                           mink.SO3.from_matrix(turn.T @ site_rotation))
 
-    def _site_rotation(self) -> mink.SO3:
-        return mink.SO3.from_matrix(np.array(self.scene.data.site_xmat[self.ids.grasp_site]).reshape(3, 3))
+    def _base_frame(self) -> tuple[np.ndarray, np.ndarray]:
+        """The base's rotation (3x3) and position [m] in the world."""
+        x, y, yaw = (float(self.scene.data.qpos[a]) for a in self.scene.base_qpos)
+        c, s = math.cos(yaw), math.sin(yaw)
+        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]), np.array([x, y, 0.0])
+
+    def _to_base(self, world: np.ndarray) -> np.ndarray:
+        turn, origin = self._base_frame()
+        return np.asarray(turn.T @ (world - origin))
 
     def _approach_direction(self) -> np.ndarray:
         obj, shoulder = self._object(), self._shoulder()
@@ -208,17 +223,24 @@ class ArmController:
                 self._enter("idle")
         elif phase == "close" and (self.touch_s >= SQUEEZE_S - _EPS_S or self.phase_s >= CLOSE_S - _EPS_S):
             assert self._move is not None
-            self._move = _Move(self._site(), self._move.goal + np.array([0.0, 0.0, LIFT_M]), self._move.rotation,
-                               APPROACH_SPEED_M_S, mink.SO3.from_matrix(self._move.rotation))
+            self._move = _Move(self._to_base(self._site()), self._move.goal + np.array([0.0, 0.0, LIFT_M]),
+                               self._move.rotation, APPROACH_SPEED_M_S, mink.SO3.from_matrix(self._move.rotation))
             self._enter("lift")
         elif phase == "settle" and self.phase_s >= SETTLE_S - _EPS_S:
             self._enter("idle")
         elif phase == "open" and self.phase_s >= OPEN_S - _EPS_S:
             self._enter("idle")
-        self._ik_s = self._ik_s + dt_s if self._move is not None else 0.0
-        if self._move is not None and self._ik_s >= IK_PERIOD_S - 1e-9:
-            self._track(self._ik_s)
+        if self._move is None:
             self._ik_s = 0.0
+            self._velocity = np.zeros(len(self.ids.dofs))
+        else:
+            if self._ik_s <= 1e-9 or self._ik_s >= IK_PERIOD_S - 1e-9:
+                self._track()
+                self._ik_s = 0.0
+            self._ik_s += dt_s
+            if self._move is not None:  # the IK's joint velocities, held until the next solve
+                self._move.elapsed_s += dt_s
+                self.command = np.clip(self.command + self._velocity * dt_s, self.ids.lower_rad, self.ids.upper_rad)
         ctrl = self.scene.data.ctrl
         for act, q in zip(self.ids.actuators, self.command):
             ctrl[act] = q
@@ -234,13 +256,16 @@ class ArmController:
         """Told every control step whether both pads touch the grasp's object."""
         self.touch_s = self.touch_s + dt_s if touching and self.phase == "close" else 0.0
 
-    def _move_target(self) -> mink.SE3:
+    def _move_target(self, ahead_s: float = 0.0) -> mink.SE3:
+        """Where the move's target is ``ahead_s`` [s] from now."""
         move = self._move
         assert move is not None
         length = float(np.linalg.norm(move.goal - move.start))
-        s = 1.0 if length < 1e-9 else min(1.0, move.elapsed_s * move.speed_m_s / length)
-        rotation = move.start_rotation.interpolate(mink.SO3.from_matrix(move.rotation), s)
-        return mink.SE3.from_rotation_and_translation(rotation, move.start + s * (move.goal - move.start))
+        s = 1.0 if length < 1e-9 else min(1.0, (move.elapsed_s + ahead_s) * move.speed_m_s / length)
+        local = move.start_rotation.interpolate(mink.SO3.from_matrix(move.rotation), s).as_matrix()
+        turn, origin = self._base_frame()
+        return mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(turn @ local),
+                                                      turn @ (move.start + s * (move.goal - move.start)) + origin)
 
     def _move_done(self) -> bool:
         move = self._move
@@ -249,18 +274,18 @@ class ArmController:
         length = float(np.linalg.norm(move.goal - move.start))
         at_end = length < 1e-9 or move.elapsed_s * move.speed_m_s >= length
         tolerance = VIA_TOLERANCE_M if self.phase == "raise" else POSITION_TOLERANCE_M
-        return at_end and float(np.linalg.norm(self._site() - move.goal)) <= tolerance
+        return at_end and float(np.linalg.norm(self._to_base(self._site()) - move.goal)) <= tolerance
 
-    def _track(self, dt_s: float) -> None:
+    def _track(self) -> None:
+        """One IK solve toward the move's target ``IK_PERIOD_S`` [s] ahead: the joint velocities until the next."""
         move = self._move
         assert move is not None
-        move.elapsed_s += dt_s
         q = np.array(self.scene.data.qpos)
         for adr, value in zip(self.ids.qpos, self.command):
             q[adr] = value
         q[self._limited_qpos] = np.clip(q[self._limited_qpos], self._lower, self._upper)
         self.configuration.update(q)
-        self.task.set_target(self._move_target())
+        self.task.set_target(self._move_target(IK_PERIOD_S))
         posture = q.copy()
         for adr, value in zip(self.ids.qpos, self.ready):
             posture[adr] = value
@@ -274,8 +299,7 @@ class ArmController:
             self._set_gripper(False)
             self._enter("idle")
             return
-        step = np.array([velocity[d] for d in self.ids.dofs]) * dt_s
-        self.command = np.clip(self.command + step, self.ids.lower_rad, self.ids.upper_rad)
+        self._velocity = np.array([velocity[d] for d in self.ids.dofs])
 
     def _set_gripper(self, closed: bool) -> None:
         self.gripper_closed = closed
