@@ -94,7 +94,7 @@ class ExplicitGraph:
         if known is not None:
             return known
         self.check_time()
-        steps = self.system.successors(state)
+        steps = self.system.successors(state, self.check_time)
         graph = self.graph
         new = {after for _, after in steps if after not in graph}
         if graph.number_of_nodes() + len(new) > self.max_states:

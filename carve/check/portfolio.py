@@ -51,6 +51,11 @@ AUTO_EXPLICIT_STATES = 20_000
 #: ``auto``: the quick BMC run's share of the budget and depth.
 AUTO_BMC_SHARE = 0.15
 AUTO_BMC_DEPTH = 25
+#: ``auto``: plain k-induction (no lemmas) up to this k, on this share of what is left.
+AUTO_PLAIN_K = 2
+AUTO_PLAIN_SHARE = 0.2
+#: Houdini's share of what is left of a property's budget.
+HOUDINI_SHARE = 0.3
 #: Depth limits when an engine runs until its budget is spent.
 DEFAULT_MAX_DEPTH = 10_000
 
@@ -205,11 +210,25 @@ class _Check:
         cached = self._prepared.get(key)
         if cached is None:
             problem = liveness_to_safety(ts) if self.liveness else ts
-            lemmas = houdini(problem, problem.candidates, self.deadline)
+            # Houdini drops one counterexample's worth of candidates per query: on a big
+            # tree it can eat the whole budget, so it gets a share (past it: no lemmas)
+            remaining = self.deadline.remaining()
+            budget = Deadline(None if remaining is None else remaining * HOUDINI_SHARE)
+            lemmas = houdini(problem, problem.candidates, budget)
             specialised, _, rest = problem.specialize(lemmas)
             cached = (specialised, rest)
             self._prepared[key] = cached
         return cached
+
+    def plain_induction(self) -> CheckResult:
+        """k-induction for k <= :data:`AUTO_PLAIN_K` without lemmas, on a share of the
+        budget: quick for a property that is (nearly) inductive on its own."""
+        remaining = self.deadline.remaining()
+        budget = Deadline(None if remaining is None else remaining * AUTO_PLAIN_SHARE)
+        problem = liveness_to_safety(self.ts()) if self.liveness else self.ts()
+        return self.decide(lambda: kinduction(problem, max_k=AUTO_PLAIN_K, deadline=budget, target=self.reachable,
+                                              lemmas=[]),
+                           "kind", path_states=self.l2s_path if self.liveness else None)
 
     def kind(self, max_k: int = DEFAULT_MAX_DEPTH) -> CheckResult:
         def run() -> Outcome:
@@ -262,6 +281,10 @@ class _Check:
         found = self.bmc(max_depth=AUTO_BMC_DEPTH, deadline=quick)
         if found.verdict in (Verdict.VIOLATED,) or (self.reachable and found.verdict is Verdict.PROVED):
             return renamed(found, "auto:bmc")
+        if not self.reachable:
+            plain = self.plain_induction()
+            if plain.verdict in (Verdict.PROVED, Verdict.VIOLATED):
+                return renamed(plain, "auto:kind")
         proved = self.pdr()
         if proved.verdict is not Verdict.UNKNOWN:
             return renamed(proved, "auto:pdr")

@@ -418,6 +418,10 @@ def _observed_nodes(tree: Tree, expr: Expr) -> set[int]:
 
 # --- the system --------------------------------------------------------------------------------
 
+#: :meth:`System.successors` calls its ``poll`` after this many runs of the tick.
+POLL_RUNS = 64
+
+
 @dataclass
 class _StepOutcome:
     state: SystemState
@@ -533,11 +537,21 @@ class System:
             states.append(SystemState(tree, tuple(sorted(world.items())), (), Observation()))
         return states
 
-    def successors(self, state: SystemState) -> list[tuple[Choices, SystemState]]:
-        """Every step the environment and the leaves' contracts allow from ``state``."""
+    def successors(self, state: SystemState, poll: Callable[[], None] | None = None
+                   ) -> list[tuple[Choices, SystemState]]:
+        """Every step the environment and the leaves' contracts allow from ``state``.
+
+        A tick can branch exponentially (every synchronous leaf of a Sequence a choice):
+        ``poll`` is called after every :data:`POLL_RUNS` runs of the tick and may raise to
+        stop the enumeration (a time limit).
+        """
         found: list[tuple[Choices, SystemState]] = []
         stack: list[tuple[int, ...]] = [()]
+        runs = 0
         while stack:
+            runs += 1
+            if poll is not None and runs % POLL_RUNS == 0:
+                poll()
             prefix = stack.pop()
             explorer = _Explorer(prefix)
             try:
