@@ -1,6 +1,6 @@
 """How fast carve verify decides the published benchmark families (see families.py).
 
-    python benchmarks/verify_speed.py [--engine auto] [--timeout 60]
+    python benchmarks/verify_speed.py [--engine auto] [--timeout 30] [--levels 10] [--sizes 100 300 1000]
 
 Figures to compare with (BehaVerify's papers and this kind of machine):
 - Checklist n = 50 (199 nodes), 100 properties: BehaVerify + nuXmv 5.7 s, the earlier
@@ -39,32 +39,42 @@ def run(tree_path: Path, props_path: Path, engine: str, timeout_s: float) -> tup
     return len(tree.nodes), results, time.perf_counter() - start
 
 
-def report(name: str, nodes: int, results: list[CheckResult], seconds: float, peer: str) -> None:
+def report(name: str, nodes: int, results: list[CheckResult], seconds: float, peer: str,
+           peer_s: float | None = None) -> None:
+    """One line per family: size, time, verdicts, and the ratio to the peer's published time."""
     verdicts: dict[str, int] = {}
     for result in results:
         key = result.verdict.name + (f"@{result.trace.steps[-1].tick}" if result.trace and result.verdict.name == "VIOLATED" else "")
         verdicts[key] = verdicts.get(key, 0) + 1
     shown = ", ".join(f"{count} {verdict}" for verdict, count in sorted(verdicts.items()))
-    print(f"{name:<16} {nodes:>5} nodes {len(results):>4} properties {seconds:8.2f} s  [{shown}]  {peer}", flush=True)
+    ratio = f"  carve/peer = {seconds / peer_s:.2f}" if peer_s else ""
+    print(f"{name:<16} {nodes:>5} nodes {len(results):>4} properties {seconds:8.2f} s  [{shown}]  {peer}{ratio}",
+          flush=True)
+    for result in results:
+        if result.seconds > 0.5 or name.startswith(("binary", "random")):
+            print(f"    {result.property.name:<28} {result.verdict.name:<12} {result.seconds:7.2f} s  {result.engine}",
+                  flush=True)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description="carve verify on the benchmark families")
     parser.add_argument("--engine", default="auto")
-    parser.add_argument("--timeout", type=float, default=60.0, help="per property, in [s]")
+    parser.add_argument("--timeout", type=float, default=30.0, help="per property, in [s]")
     parser.add_argument("--levels", type=int, default=10, help="binary tree depth L")
+    parser.add_argument("--sizes", type=int, nargs="*", default=[100, 300, 1000], help="random tree sizes")
     args = parser.parse_args()
     nodes, results, seconds = run(ROOT / "trees/fetch_bottle.xml", ROOT / "properties/fetch_bottle.yaml",
                                   args.engine, args.timeout)
     report("fetch_bottle", nodes, results, seconds, "goal: < 1 s in total")
+    # published times of the peers (BehaVerify's papers), in [s]; nuXmv/NuSMV do not install here
     with tempfile.TemporaryDirectory() as tmp:
-        cases = [(families.checklist(50), "BehaVerify+nuXmv 5.7 s, CARVE-style 498 s; goal < 2 s"),
-                 (families.binary_tree(args.levels), "NuSMV BDD ~6 s (L=10); goal < 10 s each")]
-        cases += [(families.random_tree(size), "prove 'safe', find 'planted'") for size in (100, 300, 1000)]
-        for family, peer in cases:
+        cases = [(families.checklist(50), "BehaVerify+nuXmv 5.7 s, CARVE-style 498 s; goal < 2 s", 5.7),
+                 (families.binary_tree(args.levels), "NuSMV BDD ~6 s (L=10); goal < 10 s each", 6.0)]
+        cases += [(families.random_tree(size), "prove 'safe', find 'planted'", None) for size in args.sizes]
+        for family, peer, peer_s in cases:
             tree_path = families.write(family, Path(tmp) / family.name)
             nodes, results, seconds = run(tree_path, tree_path.parent / "properties.yaml", args.engine, args.timeout)
-            report(family.name, nodes, results, seconds, peer)
+            report(family.name, nodes, results, seconds, peer, peer_s)
 
 
 if __name__ == "__main__":

@@ -43,6 +43,9 @@ class Path:
     loop_start: int | None = None
     reason: str = ""
     observations: list[dict[str, object]] = field(default_factory=list)
+    #: per tick, the leaf events in order, over all passes: (uid, status code, -1 = halted);
+    #: empty when the engine's answer has no inputs (PDR)
+    events: list[list[tuple[int, int]]] = field(default_factory=list)
 
     @property
     def ticks(self) -> int:
@@ -97,7 +100,9 @@ class Unroller:
         reason = ""
         if end is End.ERROR and length > 0:
             reason = ts.error_reason(model, self.state(length - 1), self.input(length - 1)) or ""
-        return Path(states, inputs, end, loop_start, reason, observations)
+        events = [[event for events in ts.decode_events(model, self.state(k), self.input(k)) for event in events]
+                  for k in range(length)]
+        return Path(states, inputs, end, loop_start, reason, observations, events)
 
 
 def goal_of(ts: TransitionSystem, v: Mapping[str, z3.ExprRef], target: bool) -> z3.BoolRef:

@@ -76,6 +76,7 @@ class ExplicitGraph:
             self.graph.add_node(state)
         self._successors: dict[SystemState, list[SystemState]] = {}
         self._views: dict[SystemState, StateView] = {}
+        self._canonical: dict[SystemState, SystemState] = {state: state for state in self.initial}
         self.deadline: float | None = None
         self.timeout_s: float | None = None
         #: Why a search on this graph gave up (a state or time limit), once one did.
@@ -101,7 +102,10 @@ class ExplicitGraph:
             raise LimitReached(f"the state limit max_states={self.max_states} was reached "
                                f"({self.states} states explored)")
         targets: list[SystemState] = []
+        canonical = self._canonical
         for choices, after in steps:
+            # one object per state: later lookups then match by identity, not by deep equality
+            after = canonical.setdefault(after, after)
             if not graph.has_edge(state, after):
                 graph.add_edge(state, after, choices=choices)
                 targets.append(after)

@@ -126,14 +126,21 @@ class _Check:
             return self.result(Verdict.UNKNOWN, engine, f"the tree reaches a step where BT.CPP raises, at tick "
                                                         f"{path.ticks}{why}")
         observations = [{k: v for k, v in obs.items() if k != "tick"} for obs in path.observations]
+        events = path.events
         start = path.loop_start
         if start is not None:
             # the TS loop closes on the core state; one more round closes it on whole states
             observations = observations + observations[start + 1:]
+            events = events + events[start:] if events else events
             start = path.ticks
         try:
-            trace = guided_replay(self.system(), observations, self.prop,  # type: ignore[arg-type]
-                                  loop_start=start)
+            trace = None
+            if events:  # steered by the leaf events: no search over the tick's branches
+                trace = guided_replay(self.system(), observations, self.prop,  # type: ignore[arg-type]
+                                      loop_start=start, events=events)
+            if trace is None:
+                trace = guided_replay(self.system(), observations, self.prop,  # type: ignore[arg-type]
+                                      loop_start=start)
         except CarveError as error:
             return self.result(Verdict.UNKNOWN, engine, f"the counterexample could not be replayed: {error.message}")
         wanted = "proved" if self.reachable else "violated"
@@ -253,7 +260,7 @@ class _Check:
             if path.states[k].get("l2s.saved") and not path.states[k - 1].get("l2s.saved"):
                 start = k - 1
                 break
-        return Path(path.states, path.inputs, End.LOOP, start, path.reason, path.observations)
+        return Path(path.states, path.inputs, End.LOOP, start, path.reason, path.observations, path.events)
 
     def explicit(self, timeout_s: float | None = None, max_states: int | None = None) -> CheckResult:
         remaining = self.deadline.remaining()

@@ -24,7 +24,7 @@ from typing import Mapping, Sequence
 
 from carve.errors import CarveError
 from carve.runtime.property_monitors import Monitor, MonitorStatus, monitor_for
-from carve.check.system import Choices, Observed, System, SystemState, tick_cap_for
+from carve.check.system import POLL_RUNS, Choices, Observed, System, SystemState, tick_cap_for
 from carve.model.expr import to_source
 from carve.model.ir import Tree
 from carve.model.observables import STATUS_VALUES
@@ -50,6 +50,9 @@ class ReplayResult:
     tick: int | None  # the tick of the violation / witness (the loop's last tick for a lasso)
     states: tuple[SystemState, ...]
 
+
+#: :func:`guided_replay` runs ticks at most this many times in all.
+GUIDED_MAX_RUNS = 50_000
 
 def tree_path(tree: Tree) -> str:
     return tree.files[0] if tree.files else "<string>"
@@ -298,13 +301,18 @@ def _matches(system: System, observed: Mapping[str, Value], key: str, want: Valu
 
 
 def guided_replay(system: System, target_observations: Sequence[Mapping[str, Value]], prop: Property | None = None,
-                  *, loop_start: int | None = None) -> Trace | None:
+                  *, loop_start: int | None = None, max_runs: int = GUIDED_MAX_RUNS,
+                  events: Sequence[Sequence[tuple[int, int]]] | None = None) -> Trace | None:
     """A concrete trace whose step i agrees with ``target_observations[i]`` (step 0 is the
     initial state), or None when the system has none.
 
     Keys are those of :meth:`System.observe`; ``tick`` is compared with the step index,
     statuses may be given as numbers or names, enum values as names or indices. With
     ``loop_start`` the last state must equal the state after tick ``loop_start``.
+    The search runs the tick at most ``max_runs`` times in all (a :class:`ReplayError`
+    past that: a tick of a big tree can branch exponentially). With ``events`` (per tick,
+    the leaf events in order, as a symbolic engine's path gives them) only the steps with
+    exactly those events are tried, which keeps the search small.
     The trace's verdict is ``violated`` (``proved`` for a reachable witness) when
     :func:`confirm` confirms it for ``prop``, else None.
     """
@@ -327,6 +335,14 @@ def guided_replay(system: System, target_observations: Sequence[Mapping[str, Val
             if not _matches(system, observed, key, want):
                 return False
         return True
+
+    runs = [0]
+
+    def count_runs() -> None:  # called every POLL_RUNS runs of a tick
+        runs[0] += POLL_RUNS
+        if runs[0] > max_runs:
+            raise ReplayError(f"the ticks branch into more than {max_runs} ways: the concrete replay gives up",
+                              expected="a tree whose ticks branch less, or the explicit engine")
 
     # (index, state, the state at loop_start when it matters): no way to the end from there
     failed: set[tuple[int, SystemState, SystemState | None]] = set()
@@ -359,7 +375,8 @@ def guided_replay(system: System, target_observations: Sequence[Mapping[str, Val
             failed.add(key(index, state))
             path.pop()
             continue
-        frames.append([(c, s) for c, s in reversed(system.successors(state)) if fits(s, index + 1)])
+        after = system.successors(state, count_runs, events[index] if events is not None and index < len(events) else None)
+        frames.append([(c, s) for c, s in reversed(after) if fits(s, index + 1)])
     else:
         return None
     start = path[0][0]

@@ -200,22 +200,60 @@ class _Decider:
         raise NotImplementedError
 
 
+class _Pruned(Exception):
+    """A steered exploration met a leaf event other than the expected one."""
+
+
+class _Steering:
+    """Keeps an exploration to the expected leaf events of the tick, in order:
+    ``(uid, status)``, status -1 for a halt."""
+
+    __slots__ = ("events", "position")
+
+    def __init__(self, events: Sequence[tuple[int, int]]) -> None:
+        self.events = events
+        self.position = 0
+
+    def allowed(self, labels: Sequence[Label]) -> list[int]:
+        first = labels[0]
+        if first[0] not in ("leaf", "halt"):
+            return list(range(len(labels)))  # environment and any_of choices stay free
+        if self.position >= len(self.events):
+            raise _Pruned()
+        uid, code = self.events[self.position]
+        self.position += 1
+        if first[1] != uid:
+            raise _Pruned()
+        if first[0] == "halt":
+            return [0] if code == -1 else []
+        return [k for k, label in enumerate(labels) if int(_STATUS_OF_LETTER[cast(str, label[2])]) == code]
+
+
 class _Explorer(_Decider):
-    """Follows a prefix of choice indices, then takes the first option; records sizes."""
+    """Follows a prefix of choice indices, then takes the first option; records sizes.
+    With ``steering``, only the options it allows count (indices are into those)."""
 
-    __slots__ = ("prefix", "taken", "sizes")
+    __slots__ = ("prefix", "taken", "sizes", "steering")
 
-    def __init__(self, prefix: Sequence[int]) -> None:
+    def __init__(self, prefix: Sequence[int], steering: _Steering | None = None) -> None:
         self.prefix = prefix
         self.taken: list[int] = []
         self.sizes: list[int] = []
+        self.steering = steering
 
     def choose(self, labels: Sequence[Label], what: str) -> int:
         i = len(self.taken)
         k = self.prefix[i] if i < len(self.prefix) else 0
+        if self.steering is None:
+            self.taken.append(k)
+            self.sizes.append(len(labels))
+            return k
+        allowed = self.steering.allowed(labels)
+        if not allowed:
+            raise _Pruned()
         self.taken.append(k)
-        self.sizes.append(len(labels))
-        return k
+        self.sizes.append(len(allowed))
+        return allowed[k]
 
 
 class _Replayer(_Decider):
@@ -537,13 +575,14 @@ class System:
             states.append(SystemState(tree, tuple(sorted(world.items())), (), Observation()))
         return states
 
-    def successors(self, state: SystemState, poll: Callable[[], None] | None = None
-                   ) -> list[tuple[Choices, SystemState]]:
+    def successors(self, state: SystemState, poll: Callable[[], None] | None = None,
+                   events: Sequence[tuple[int, int]] | None = None) -> list[tuple[Choices, SystemState]]:
         """Every step the environment and the leaves' contracts allow from ``state``.
 
         A tick can branch exponentially (every synchronous leaf of a Sequence a choice):
         ``poll`` is called after every :data:`POLL_RUNS` runs of the tick and may raise to
-        stop the enumeration (a time limit).
+        stop the enumeration (a time limit). With ``events`` (``(uid, status)`` in order,
+        status -1 for a halt) only the steps whose leaf events are exactly those count.
         """
         found: list[tuple[Choices, SystemState]] = []
         stack: list[tuple[int, ...]] = [()]
@@ -553,10 +592,14 @@ class System:
             if poll is not None and runs % POLL_RUNS == 0:
                 poll()
             prefix = stack.pop()
-            explorer = _Explorer(prefix)
+            steering = _Steering(events) if events is not None else None
+            explorer = _Explorer(prefix, steering)
             try:
                 outcome = self._run(state, explorer)
-                found.append((outcome.choices, outcome.state))
+                if steering is None or steering.position == len(steering.events):
+                    found.append((outcome.choices, outcome.state))
+            except _Pruned:
+                pass
             except _PassesRepeat:
                 self.endless_ticks = True  # a shorter choice sequence reaches the same states
             taken, sizes = explorer.taken, explorer.sizes
@@ -564,7 +607,7 @@ class System:
             for i in range(len(prefix), len(sizes)):
                 for alternative in range(sizes[i] - 1, 0, -1):
                     stack.append(tuple(taken[:i]) + (alternative,))
-        if not found:
+        if not found and events is None:
             raise CarveError("the root tick never returns from this state: tickOnce re-ticks the tree forever "
                              "(BT.CPP would hang)", self.tree.root.location,
                              expected="a tree whose tickOnce ends (e.g. no Repeat/Retry of -1 cycles over a "
