@@ -324,7 +324,9 @@ def check(tree: Tree, bound: BoundModel, prop: Property, engine: str = "auto", t
     if engine == "explicit":
         return work.explicit(timeout_s)
     if engine == "auto":
-        return work.auto(timeout_s, explicit)
+        # the time of the whole portfolio, not only of the engine whose answer is reported
+        result = work.auto(timeout_s, explicit)
+        return renamed(result, result.engine, seconds=time.monotonic() - started)
     try:
         work.ts()
     except Unsupported as unsupported:
