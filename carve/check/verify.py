@@ -1,9 +1,11 @@
 """``carve verify``: every property of a tree decided by the chosen engine.
 
 ``auto`` runs the explicit engine first, on one graph shared by every property, within a
-state limit and a share of each property's time; the properties it cannot decide there
-(the graph is too big) go to the symbolic portfolio (:func:`carve.check.portfolio.check`).
-Every other engine decides each property on its own.
+state limit and a time that is a share of every property's time together (the graph is
+built once for all of them), at most one property's time; the properties it cannot
+decide there (the graph is too big) go to the symbolic portfolio
+(:func:`carve.check.portfolio.check`) with what is left of their time. Every other
+engine decides each property on its own.
 """
 
 from __future__ import annotations
@@ -21,6 +23,10 @@ from carve.model.properties import Property
 from carve.runtime.machine import TickMode
 
 
+#: ``auto``: the least time [s] worth giving the symbolic engines after the explicit one.
+MIN_SYMBOLIC_S = 1.0
+
+
 def verify(tree: Tree, bound: BoundModel, props: Sequence[Property], *, engine: str = "auto",
            timeout_s: float = 30.0, mode: TickMode = TickMode.ONCE, period_ms: int = 100) -> list[CheckResult]:
     """One result per property, in order; ``timeout_s`` [s] applies to each property."""
@@ -31,13 +37,16 @@ def verify(tree: Tree, bound: BoundModel, props: Sequence[Property], *, engine: 
         return check_all(system, props, timeout_s=timeout_s)
     if engine != "auto":
         return [check(tree, bound, prop, engine, timeout_s, mode, period_ms=period_ms) for prop in props]
-    first = check_all(system, props, timeout_s=timeout_s * AUTO_EXPLICIT_SHARE, max_states=AUTO_EXPLICIT_STATES,
-                      give_up=True)
+    explicit_s = min(timeout_s, timeout_s * AUTO_EXPLICIT_SHARE * len(props))
+    first = check_all(system, props, timeout_s=explicit_s, max_states=AUTO_EXPLICIT_STATES, give_up=True)
     results = []
     for prop, result in zip(props, first):
-        if result.verdict is Verdict.UNKNOWN:
-            later = check(tree, bound, prop, "auto", timeout_s * (1 - AUTO_EXPLICIT_SHARE), mode,
-                          period_ms=period_ms, explicit=False)
+        left_s = timeout_s - result.seconds
+        if result.verdict is Verdict.UNKNOWN and left_s < MIN_SYMBOLIC_S:
+            results.append(renamed(result, "auto:explicit", f"{result.reason}; no time was left for the symbolic "
+                                                            "engines"))
+        elif result.verdict is Verdict.UNKNOWN:
+            later = check(tree, bound, prop, "auto", left_s, mode, period_ms=period_ms, explicit=False)
             results.append(renamed(later, later.engine, f"{later.reason} (explicit engine: {result.reason})",
                                    seconds=later.seconds + result.seconds))
         else:
