@@ -36,15 +36,10 @@ from carve.sim.base import BaseController
 from carve.sim.predicates import holds, in_view, touching
 from carve.sim.scene import Scene, load_scene
 from carve.skills.seed.services import ARMS, Pose
+from carve.skills.seed.timed import TimedPerception, TimedSpeech
 from carve.skills.seed.world import SeedWorld
 
 CONTROL_PERIOD_S = 0.01
-
-
-class _Countdown:
-    def __init__(self, what: str, steps: int) -> None:
-        self.what = what
-        self.left = steps
 
 
 class MujocoRobot:
@@ -60,10 +55,6 @@ class MujocoRobot:
         self.base_controller = BaseController(self.scene, p.max_speed_m_s, p.max_turn_rad_s, p.goal_tolerance_m,
                                               p.goal_tolerance_rad)
         self.arm_controllers = {arm: ArmController(self.scene, arm, p.arm_reach_m) for arm in ARMS}
-        self._detection: _Countdown | None = None
-        self._seen: dict[str, bool] = {}
-        self._speech: _Countdown | None = None
-        self._help_asked = False
         self._drive_started_step: int | None = None
         self._moved = False
         #: the height [m] of each object's centre where it last stood (set when a grasp starts)
@@ -71,8 +62,8 @@ class MujocoRobot:
         self.listeners: list[Callable[[MujocoRobot], None]] = []
         self.base = _Base(self)
         self.arms = _Arms(self)
-        self.perception = _Perception(self)
-        self.speech = _Speech(self)
+        self.perception = TimedPerception(self.lock, self._steps(p.detect_s), self._in_view)
+        self.speech = TimedSpeech(self.lock, self._steps(p.speak_s))
         self._apply_static_fault()
 
     @property
@@ -140,18 +131,11 @@ class MujocoRobot:
                 controller.held = True
 
     def _count_down(self, steps: int) -> None:
-        if self._detection is not None:
-            self._detection.left -= steps
-            if self._detection.left <= 0:
-                obj = self._detection.what
-                self._detection = None
-                self._seen[obj] = in_view(self.scene, obj, self.parameters.camera_fov_rad,
-                                          self.parameters.camera_range_m)
-        if self._speech is not None:
-            self._speech.left -= steps
-            if self._speech.left <= 0:
-                self._speech = None
-                self._help_asked = True
+        self.perception.advance(steps)
+        self.speech.advance(steps)
+
+    def _in_view(self, obj: str) -> bool:
+        return in_view(self.scene, obj, self.parameters.camera_fov_rad, self.parameters.camera_range_m)
 
     # -- what the services ask ---------------------------------------------------------------
 
@@ -242,45 +226,3 @@ class _Arms:
             controller = self._r.arm_controllers.get(arm)
             if controller is not None:
                 controller.open()
-
-
-class _Perception:
-    def __init__(self, robot: MujocoRobot) -> None:
-        self._r = robot
-
-    def look_for(self, obj: str) -> None:
-        with self._r.lock:
-            self._r._detection = _Countdown(obj, self._r._steps(self._r.parameters.detect_s))
-
-    def searching(self) -> bool:
-        with self._r.lock:
-            return self._r._detection is not None
-
-    def visible(self, obj: str) -> bool:
-        with self._r.lock:
-            return self._r._seen.get(obj, False)
-
-    def stop(self) -> None:
-        with self._r.lock:
-            self._r._detection = None
-
-
-class _Speech:
-    def __init__(self, robot: MujocoRobot) -> None:
-        self._r = robot
-
-    def ask_for_help(self, text: str) -> None:
-        with self._r.lock:
-            self._r._speech = _Countdown(text, self._r._steps(self._r.parameters.speak_s))
-
-    def speaking(self) -> bool:
-        with self._r.lock:
-            return self._r._speech is not None
-
-    def help_asked(self) -> bool:
-        with self._r.lock:
-            return self._r._help_asked
-
-    def stop(self) -> None:
-        with self._r.lock:
-            self._r._speech = None

@@ -25,6 +25,7 @@ import threading
 from dataclasses import dataclass
 
 from carve.skills.seed.services import ARMS, Pose
+from carve.skills.seed.timed import TimedPerception, TimedSpeech
 from carve.skills.seed.world import SeedWorld
 
 #: Durations are counted down; a remainder below this [s] is zero (sums of 0.1 are inexact).
@@ -33,7 +34,7 @@ _EPSILON_S = 1e-9
 
 @dataclass
 class _Countdown:
-    what: str  # "close" / "open" for a gripper, the object of a detection, the text said
+    what: str  # "close" / "open"
     left_s: float
 
     def run(self, dt_s: float) -> bool:
@@ -62,14 +63,10 @@ class KinematicRobot:
         self._held: dict[str, str] = {}
         self._grippers: dict[str, _Countdown] = {}
         self._grasped_object: dict[str, str] = {}
-        self._detection: _Countdown | None = None
-        self._seen: dict[str, bool] = {}
-        self._speech: _Countdown | None = None
-        self._help_asked = False
         self.base = _Base(self)
         self.arms = _Arms(self)
-        self.perception = _Perception(self)
-        self.speech = _Speech(self)
+        self.perception = TimedPerception(self.lock, self.parameters.detect_s, self._in_view)
+        self.speech = TimedSpeech(self.lock, self.parameters.speak_s)
 
     # -- the world's side ---------------------------------------------------------------
 
@@ -88,13 +85,8 @@ class KinematicRobot:
                 if countdown is not None and countdown.run(dt_s):
                     del self._grippers[arm]
                     self._finish_gripper(arm, countdown.what)
-            if self._detection is not None and self._detection.run(dt_s):
-                obj = self._detection.what
-                self._detection = None
-                self._seen[obj] = self._in_view(obj)
-            if self._speech is not None and self._speech.run(dt_s):
-                self._speech = None
-                self._help_asked = True
+            self.perception.advance(dt_s)
+            self.speech.advance(dt_s)
             for arm, obj in self._held.items():
                 self.objects[obj][:2] = self.shoulder(arm)
 
@@ -201,45 +193,3 @@ class _Arms:
             if arm in ARMS:
                 r._grippers[arm] = _Countdown("open", r.parameters.open_s)
                 r._grasped_object.pop(arm, None)
-
-
-class _Perception:
-    def __init__(self, robot: KinematicRobot) -> None:
-        self._r = robot
-
-    def look_for(self, obj: str) -> None:
-        with self._r.lock:
-            self._r._detection = _Countdown(obj, self._r.parameters.detect_s)
-
-    def searching(self) -> bool:
-        with self._r.lock:
-            return self._r._detection is not None
-
-    def visible(self, obj: str) -> bool:
-        with self._r.lock:
-            return self._r._seen.get(obj, False)
-
-    def stop(self) -> None:
-        with self._r.lock:
-            self._r._detection = None
-
-
-class _Speech:
-    def __init__(self, robot: KinematicRobot) -> None:
-        self._r = robot
-
-    def ask_for_help(self, text: str) -> None:
-        with self._r.lock:
-            self._r._speech = _Countdown(text, self._r.parameters.speak_s)
-
-    def speaking(self) -> bool:
-        with self._r.lock:
-            return self._r._speech is not None
-
-    def help_asked(self) -> bool:
-        with self._r.lock:
-            return self._r._help_asked
-
-    def stop(self) -> None:
-        with self._r.lock:
-            self._r._speech = None
