@@ -861,9 +861,14 @@ class System:
             # a `returns` is a pure function of the names it reads (contracts have no observables
             # and no any_of there), so its value is remembered by theirs
             reads = tuple(sorted(_names(returns))) if returns is not None else ()
+            answers = None
+            if returns is not None:
+                fails: list[Label] = [("leaf", uid, "F", None)]
+                holds: list[Label] = [("leaf", uid, "S", None)]
+                answers = ((fails, LeafChoice(uid, "F", None, ())), (holds, LeafChoice(uid, "S", None, ())))
             plan = _LeafPlan(contract, what, fixed, None if returns is None else self._compile(returns), reads, {},
                              None if contract.requires is None else self._compile(contract.requires), outcomes,
-                             self._caps[uid])
+                             self._caps[uid], answers)
         self._plans[uid] = plan
         return plan
 
@@ -967,6 +972,8 @@ class _LeafPlan:
     requires: Compiled | None
     outcomes: tuple[tuple[str, int, Outcome, Compiled | None], ...]  # (letter, index, outcome, compiled `when`)
     run_cap: int  # RUNNING answers counted up to this
+    #: a `returns` condition's answer when it fails and when it holds: (choice labels, record)
+    answers: tuple[tuple[list[Label], LeafChoice], tuple[list[Label], LeafChoice]] | None = None
 
 
 _ANY_CONDITION = (("S", None, None), ("F", None, None))
@@ -990,25 +997,28 @@ class _Oracle:
         self.machine_status = system.engine.machine.status
         self.env = _Env(system, world, self.board)  # world and board change in place
 
+    def _returns(self, plan: _LeafPlan) -> bool:
+        """The value of a condition's `returns` (remembered by the values of the names it reads)."""
+        contract = plan.contract
+        assert contract is not None and contract.returns is not None
+        get = self.env.get
+        try:
+            key = tuple((type(value), value) for value in map(get, plan.returns_reads))
+        except KeyError:  # an unset entry: the evaluation says so
+            key = None
+        holds = plan.returns_memo.get(key) if key is not None else None
+        if holds is None:
+            holds = self.system._truth(contract.returns, self.env, plan.what, contract.location, plan.returns)
+            if key is not None:
+                plan.returns_memo[key] = holds
+        return holds
+
     def _options(self, plan: _LeafPlan, count: int) -> Sequence[tuple[str, int | None, Outcome | None]]:
         if plan.fixed is not None:
             return plan.fixed
         contract = plan.contract
         assert contract is not None
         truth = self.system._truth
-        if plan.returns is not None:
-            assert contract.returns is not None
-            get = self.env.get
-            try:
-                key = tuple((type(value), value) for value in map(get, plan.returns_reads))
-            except KeyError:  # an unset entry: the evaluation says so
-                key = None
-            holds = plan.returns_memo.get(key) if key is not None else None
-            if holds is None:
-                holds = truth(contract.returns, self.env, plan.what, contract.location, plan.returns)
-                if key is not None:
-                    plan.returns_memo[key] = holds
-            return _ANY_CONDITION[0:1] if holds else _ANY_CONDITION[1:2]
         options: list[tuple[str, int | None, Outcome | None]] = []
         if count >= contract.min_ticks:
             for letter, index, outcome, when in plan.outcomes:
@@ -1029,6 +1039,11 @@ class _Oracle:
             assert contract is not None and contract.requires is not None
             if not system._truth(contract.requires, self.env, plan.what, contract.location, plan.requires):
                 self.violations.append(uid)
+        if plan.answers is not None:  # no choice but the one answer, no effects: the quick way
+            labels, record = plan.answers[self._returns(plan)]
+            self.decider.choose(labels, plan.what)
+            self.records.append(record)
+            return _STATUS_OF_LETTER[record.outcome]
         options = self._options(plan, count)
         k = self.decider.choose([("leaf", uid, letter, index) for letter, index, _ in options], plan.what)
         letter, index, outcome = options[k]
