@@ -486,7 +486,7 @@ class System:
         self.mode = mode
         self.period_ms = period_ms
         self.tick_cap = tick_cap
-        self.engine = Engine(tree, observe=True)
+        self.engine = Engine(tree, observe=True, starts=True)  # `started`: ticked while IDLE
         self.functions = _FUNCTIONS
         self.variables: dict[str, Variable] = {v.name: v for v in bound.world.variables}
         self.world_names = tuple(sorted(v.name for v in bound.world.variables if not v.blackboard))
@@ -517,25 +517,19 @@ class System:
                 self._relative_time = False
         # Record which nodes are ticked while IDLE (the `started` observable), and let the
         # exploration see where each pass of a tickOnce starts.
-        self._started: list[int] = []
         self._pass_hook: Callable[[], None] | None = None
         #: Set when a tickOnce was found that can re-tick forever (its passes repeat); carve
         #: explores the ticks that end and leaves the endless ones out.
         self.endless_ticks = False
-        status = self.engine.machine.status
-        started = self._started
-        root_uid = self.engine.root.uid
-        for node_runner in self.engine.runners:
-            inner = node_runner.execute
+        root_runner = next(r for r in self.engine.runners if r.uid == self.engine.root.uid)
+        inner = root_runner.execute
 
-            def execute(inner: Callable[[], int] = inner, uid: int = node_runner.uid) -> int:
-                if uid == root_uid and self._pass_hook is not None:
-                    self._pass_hook()
-                if status[uid] == IDLE:
-                    started.append(uid)
-                return inner()
+        def execute_root() -> int:
+            if self._pass_hook is not None:
+                self._pass_hook()
+            return inner()
 
-            node_runner.execute = execute
+        root_runner.execute = execute_root
 
     def with_tick_cap(self, tick_cap: int) -> System:
         """The same system with ``tick`` exact up to ``tick_cap``."""
@@ -738,14 +732,13 @@ class System:
                 tree_state = TreeState(tree_state.status, tree_state.memory, tuple(sorted(board.items())),
                                        tree_state.now_ms, tree_state.wake_up, tree_state.ticks)
         oracle = _Oracle(self, world, dict(state.running), decider)
-        self._started.clear()
         if isinstance(decider, _Explorer) and self.mode is TickMode.ONCE:
             self._pass_hook = self._repeat_detector(world, oracle)
         try:
             new_tree, result = self.engine.step(tree_state, oracle, self.mode)
         finally:
             self._pass_hook = None
-        started = frozenset(self._started)
+        started = frozenset(result.started)
         # what the tick did
         last: dict[int, int] = {}
         succeeded: set[int] = set()
@@ -797,7 +790,7 @@ class System:
         """
         machine = self.engine.machine
         seen: set[Hashable] = set()
-        started = self._started
+        started = machine.started
 
         def at_pass() -> None:
             last: dict[int, int] = {}
