@@ -19,7 +19,6 @@ from typing import Iterator
 
 import pytest
 
-from carve.cli import main
 from carve.runtime.executor import TickRecord
 from carve.runtime.machine import LeafEvent
 from carve.runtime.run import Run, RunOptions, RunResult
@@ -27,6 +26,7 @@ from carve.runtime.trace import read_jsonl, render_text
 from carve.skills.registry import StaticRegistry
 from carve.skills.transport import Address
 from tests.skills.helpers import free_port
+from tests.cli import run_carve
 
 ROOT = Path(__file__).resolve().parents[1]
 EXPECTED = Path(__file__).parent / "expected"
@@ -47,14 +47,7 @@ def carve(*args: str) -> tuple[int, str, str]:
     """``carve ARGS``; ``carve run`` on the kinematic robot (the MuJoCo robot's runs: tests/sim/)."""
     if args[:1] == ("run",) and "--robot" not in args:
         args = (*args, "--robot", "kinematic")
-    out, err = io.StringIO(), io.StringIO()
-    old = sys.stdout, sys.stderr
-    sys.stdout, sys.stderr = out, err
-    try:
-        code = main(list(args))
-    finally:
-        sys.stdout, sys.stderr = old
-    return code, out.getvalue(), err.getvalue()
+    return run_carve(*args)
 
 
 def skills_config(tmp_path: Path, replace: dict[str, str] | None = None, ini: Path | None = None) -> Path:

@@ -129,58 +129,6 @@ def liveness_to_safety(ts: TransitionSystem) -> TransitionSystem:
                    notes=ts.notes + ("liveness-to-safety",), candidates=ts.candidates + tuple(shadowed))
 
 
-def k_liveness(ts: TransitionSystem, k: int) -> TransitionSystem:
-    """k-liveness (Claessen-Sörensson): bad = more than ``k`` fair rounds in *persist mode*.
-
-    At a nondeterministic point the path enters persist mode and picks, per fairness
-    pair, whether the loop never requests (then no later state may request) or grants
-    infinitely often. In persist mode every state must satisfy ``persist`` (else the path
-    is cut); a *round* ends when every granting pair has granted since the last round.
-    No path with k+1 rounds means no fair lasso (a lasso repeats its rounds forever), so
-    an unreachable ``bad`` for some k proves the property; on a finite system some k
-    suffices.
-    """
-    live = ts.liveness
-    assert live is not None
-    cur = ts.current()
-    base = [(cur[var.name], ts.next_terms[var.name]) for var in ts.state]
-
-    def after(term: z3.BoolRef) -> z3.BoolRef:
-        return z3.substitute(term, *base)
-
-    pairs = len(live.fairness)
-    mode, count = Var("kl.mode", "bool"), Var("kl.count", "int", 0, k + 1)
-    quiet = [Var(f"kl.quiet{p}", "bool") for p in range(pairs)]  # this pair never requests in the loop
-    seen = [Var(f"kl.seen{p}", "bool") for p in range(pairs)]
-    enter = Var("in:kl.enter", "int", 0, 1)
-    choose = [Var(f"in:kl.quiet{p}", "int", 0, 1) for p in range(pairs)]
-    m, c = mode.const(), count.const()
-    entering = z3.And(z3.Not(m), enter.const() == 1)
-    in_mode = z3.Or(m, entering)
-    next_terms = dict(ts.next_terms)
-    next_terms[mode.name] = in_mode
-    quiet_next = [z3.If(entering, choose[p].const() == 1, quiet[p].const()) for p in range(pairs)]
-    for p in range(pairs):
-        next_terms[quiet[p].name] = quiet_next[p]
-    grants = [after(g) for _, g, _ in live.fairness]
-    requests = [after(r) for r, _, _ in live.fairness]
-    complete = z3.And(*[z3.Or(quiet_next[p], seen[p].const(), grants[p]) for p in range(pairs)])
-    next_terms[count.name] = z3.If(z3.And(in_mode, complete, c <= k), c + 1, c)
-    for p in range(pairs):
-        next_terms[seen[p].name] = z3.If(in_mode, z3.If(complete, z3.BoolVal(False),
-                                                         z3.Or(seen[p].const(), grants[p])), seen[p].const())
-    # in persist mode the new state must keep the obligation pending and the quiet pairs quiet
-    stays = z3.And(after(live.persist), *[z3.Or(z3.Not(quiet_next[p]), z3.Not(requests[p])) for p in range(pairs)])
-    constraint = z3.And(ts.input_constraint, z3.Or(z3.Not(in_mode), stays))
-    if live.monotone:
-        constraint = z3.And(constraint, live.persist)
-    init = z3.And(ts.init_formula, z3.Not(m), c == 0, *[z3.Not(v.const()) for v in quiet + seen])
-    return replace(ts, state=ts.state + (mode, count) + tuple(quiet) + tuple(seen),
-                   inputs=ts.inputs + (enter,) + tuple(choose), init_formula=init, next_terms=next_terms,
-                   input_constraint=constraint, bad_formula=c > k, target_formula=None, liveness=None,
-                   notes=ts.notes + (f"{k}-liveness",))
-
-
 def _constants(term: z3.ExprRef) -> set[z3.ExprRef]:
     found: set[z3.ExprRef] = set()
     seen: set[int] = set()
@@ -196,7 +144,7 @@ def _constants(term: z3.ExprRef) -> set[z3.ExprRef]:
     return found
 
 
-def loop_start(l2s: TransitionSystem, states: list[dict[str, bool | int]]) -> int | None:
+def loop_start(states: list[dict[str, bool | int]]) -> int | None:
     """Where the saved copy was taken on a path of the liveness-to-safety TS."""
     for k in range(1, len(states)):
         if states[k].get("l2s.saved") and not states[k - 1].get("l2s.saved"):
@@ -204,9 +152,4 @@ def loop_start(l2s: TransitionSystem, states: list[dict[str, bool | int]]) -> in
     return None
 
 
-def project(ts: TransitionSystem, states: list[dict[str, bool | int]]) -> list[dict[str, bool | int]]:
-    names = {var.name for var in ts.state}
-    return [{k: v for k, v in state.items() if k in names} for state in states]
-
-
-__all__ = ["lasso", "liveness_to_safety", "loop_start", "project", "Liveness"]
+__all__ = ["lasso", "liveness_to_safety", "loop_start", "Liveness"]

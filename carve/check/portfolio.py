@@ -30,7 +30,7 @@ from carve.check.explicit import check_explicit
 import z3  # type: ignore[import-untyped]
 
 from carve.check.kinduction import houdini, kinduction
-from carve.check.liveness import lasso, liveness_to_safety
+from carve.check.liveness import lasso, liveness_to_safety, loop_start
 from carve.check.pdr import pdr
 from carve.check.replay import guided_replay
 from carve.check.solver import Answer, Deadline
@@ -255,11 +255,7 @@ class _Check:
         the TS's observables already)."""
         if path.end is not End.BAD:
             return path
-        start = None
-        for k in range(1, len(path.states)):
-            if path.states[k].get("l2s.saved") and not path.states[k - 1].get("l2s.saved"):
-                start = k - 1
-                break
+        start = loop_start(path.states)
         return Path(path.states, path.inputs, End.LOOP, start, path.reason, path.observations, path.events)
 
     def explicit(self, timeout_s: float | None = None, max_states: int | None = None) -> CheckResult:

@@ -100,11 +100,15 @@ def check(solver: z3.Solver, *assumptions: z3.BoolRef, deadline: Deadline | None
         answer = solver.check(*assumptions)
     except z3.Z3Exception as exc:  # e.g. canceled
         return Result(Answer.UNKNOWN, f"z3: {exc}")
+    return _result(answer, solver)
+
+
+def _result(answer: z3.CheckSatResult, engine: z3.Solver | z3.Fixedpoint) -> Result:
     if answer == z3.sat:
         return Result(Answer.SAT)
     if answer == z3.unsat:
         return Result(Answer.UNSAT)
-    return Result(Answer.UNKNOWN, solver.reason_unknown() or "unknown")
+    return Result(Answer.UNKNOWN, engine.reason_unknown() or "unknown")
 
 
 def new_fixedpoint(deadline: Deadline | None = None) -> z3.Fixedpoint:
@@ -124,11 +128,7 @@ def query(fp: z3.Fixedpoint, goal: z3.ExprRef, deadline: Deadline | None = None)
         answer = fp.query(goal)
     except z3.Z3Exception as exc:
         return Result(Answer.UNKNOWN, f"z3: {exc}")
-    if answer == z3.sat:
-        return Result(Answer.SAT)
-    if answer == z3.unsat:
-        return Result(Answer.UNSAT)
-    return Result(Answer.UNKNOWN, fp.reason_unknown() or "unknown")
+    return _result(answer, fp)
 
 
 def is_valid(formula: z3.BoolRef, deadline: Deadline | None = None, *, cap_s: float | None = None) -> Result:

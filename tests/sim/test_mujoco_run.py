@@ -14,13 +14,13 @@ from typing import Iterator
 
 import pytest
 
-from carve.cli import main
 from carve.runtime.executor import TickRecord
 from carve.runtime.machine import LeafEvent
 from carve.runtime.run import Run, RunOptions, RunResult
 from carve.runtime.trace import read_jsonl
 from carve.sim.predicates import LIFTED_M
 from carve.sim.robot import MujocoRobot
+from tests.cli import run_carve
 
 pytestmark = pytest.mark.mujoco
 
@@ -40,14 +40,7 @@ def at_the_root(monkeypatch: pytest.MonkeyPatch) -> Iterator[None]:
 
 
 def carve(*args: str) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    old = sys.stdout, sys.stderr
-    sys.stdout, sys.stderr = out, err
-    try:
-        code = main(list(args))
-    finally:
-        sys.stdout, sys.stderr = old
-    return code, out.getvalue(), err.getvalue()
+    return run_carve(*args)
 
 
 def ini_with_bottle_at(tmp_path: Path, y_m: float) -> Path:
