@@ -8,9 +8,9 @@ tick propagation; ``--no-monitors`` without). With ``--targets K`` the leaves na
 blackboard targets (``target="t0"``...) and a blackboard server process answers their
 properties, fetched once per target and root tick. Printed:
 
-- missed ticks (a tick that started a period or more late), and in how many episodes:
-  the executor does not skip ticks, so after a stall the next ticks run back to back
-  and are all late until it has caught up;
+- missed periods (periods in which no tick started because the one before overran:
+  the executor skips them rather than run late ticks back to back), and in how many
+  episodes (runs of consecutive ticks that each skipped some);
 - the tick time, median and p99 [ms]: the root tick (engine step and every leaf's Thrift
   round trip) plus the monitors, and the two parts' medians;
 - the Thrift round trips per root tick;
@@ -127,8 +127,8 @@ class Timed:
         self.root_s.append(record.wall_s)
         self.monitor_s.append(monitor_s)
         self.tick_s.append(record.wall_s + monitor_s)
-        self.missed += record.missed
-        if record.missed:
+        self.missed += record.missed_periods
+        if record.missed_periods:
             if self.episodes and self._last_missed == record.tick - 1:
                 self.episodes[-1] += 1
             else:
@@ -204,6 +204,9 @@ def main() -> None:
     parser.add_argument("--targets", type=int, default=0,
                         help="blackboard targets the leaves name (default 0: no target, no blackboard)")
     parser.add_argument("--no-monitors", action="store_true", help="run the executor without the runtime monitors")
+    parser.add_argument("--cpus", type=lambda text: {int(c) for c in text.split(",")}, default=None,
+                        help="pin this process and every server process to these CPUs, e.g. 0 (as taskset -c 0 "
+                             "would; default: no pinning)")
     args = parser.parse_args()
 
     context = multiprocessing.get_context("spawn")
@@ -220,6 +223,9 @@ def main() -> None:
         process.start()
     for _ in processes:
         ready.get(timeout=30)
+    if args.cpus is not None:
+        for pid in [0, *(process.pid for process in processes if process.pid is not None)]:
+            os.sched_setaffinity(pid, args.cpus)
     time.sleep(0.3)  # thriftpy2's server listens just after it reports
     try:
         tree = load_tree_string(tree_xml(args.leaves, args.servers, args.targets), "bench.xml")
@@ -265,10 +271,10 @@ def main() -> None:
     what = "root tick + monitors" if monitor is not None else "root tick, no monitors"
     print(f"{args.leaves} remote leaves on {args.servers} server processes (127.0.0.1), every {args.period_ms} ms "
           f"({1000 / args.period_ms:.0f} Hz) for {args.seconds:g} s; load average {os.getloadavg()[0]:.1f} on "
-          f"{os.cpu_count()} CPUs")
+          f"{os.cpu_count()} CPUs" + (f", every process pinned to CPU {sorted(args.cpus)}" if args.cpus else ""))
     episodes = (f" in {len(timed.episodes)} episodes (the longest {max(timed.episodes)} ticks)"
                 if timed.episodes else "")
-    print(f"executor: {summary.ticks} ticks in {summary.wall_s:.1f} s, missed ticks: {timed.missed}{episodes}, "
+    print(f"executor: {summary.ticks} ticks in {summary.wall_s:.1f} s, missed periods: {timed.missed}{episodes}, "
           f"faults: {faults}, violated monitors: {', '.join(violated) or 'none'}")
     print(f"tick time ({what}): median {median:.2f} ms, p99 {p99:.2f} ms, max {worst:.2f} ms "
           f"({median / args.period_ms * 100:.0f}% of the period at the median)")

@@ -1,9 +1,19 @@
-"""Clocks for the executor: simulated time (lock-step, deterministic) or wall time."""
+"""Clocks for the executor: simulated time (lock-step, deterministic) or wall time.
+
+A late wall clock skips the periods it missed instead of catching up. Tick ``k`` is due
+at ``k`` periods after the start, plus the periods skipped so far: a tick that could not
+start within one period of its due time runs at once, and the ticks after it keep the
+period grid (as ROS 2 timers and Nav2's behavior-tree loop do). Catching up would run
+the late ticks back to back, so the tree's ticks (its timers and the skills' duration
+bounds count them) would no longer be a period apart, and on a loaded machine it never
+ends: a tick that takes most of the period leaves no time to catch up.
+"""
 
 from __future__ import annotations
 
+import math
 import time
-from typing import Protocol
+from typing import Callable, Protocol
 
 
 class Clock(Protocol):
@@ -11,8 +21,9 @@ class Clock(Protocol):
 
     def now_ms(self) -> int: ...
 
-    def wait_for_tick(self, tick: int, period_ms: int) -> bool:
-        """Block until tick ``tick`` (from 0) is due; False when it is already late."""
+    def wait_for_tick(self, tick: int, period_ms: int) -> int:
+        """Block until tick ``tick`` (from 0) is due; the number of whole periods skipped
+        because it was already late (0: on time)."""
         ...
 
 
@@ -25,29 +36,37 @@ class SimulatedClock:
     def now_ms(self) -> int:
         return self._now_ms
 
-    def wait_for_tick(self, tick: int, period_ms: int) -> bool:
+    def wait_for_tick(self, tick: int, period_ms: int) -> int:
         self._now_ms = tick * period_ms
-        return True
+        return 0
 
 
 class WallClock:
-    """Real time from ``time.monotonic``; sleeps until each tick is due."""
+    """Real time; sleeps until each tick is due, skips missed periods.
 
-    def __init__(self) -> None:
-        self._start_s = time.monotonic()
+    ``monotonic`` and ``sleep`` (in [s]) are where the time comes from and how it is
+    waited for: ``time``'s own by default.
+    """
+
+    def __init__(self, monotonic: Callable[[], float] = time.monotonic,
+                 sleep: Callable[[float], None] = time.sleep) -> None:
+        self._monotonic = monotonic
+        self._sleep = sleep
+        self._start_s = monotonic()
+        self._skipped = 0  # periods skipped so far
 
     def now_ms(self) -> int:
-        return int((time.monotonic() - self._start_s) * 1000)
+        return round((self._monotonic() - self._start_s) * 1000)
 
     def seconds_until(self, tick: int, period_ms: int) -> float:
         """How long until tick ``tick`` (from 0) is due, in [s] (negative: it is late)."""
-        return self._start_s + tick * period_ms / 1000 - time.monotonic()
+        return self._start_s + (tick + self._skipped) * period_ms / 1000 - self._monotonic()
 
-    def wait_for_tick(self, tick: int, period_ms: int) -> bool:
-        due_s = self._start_s + tick * period_ms / 1000
-        late_s = time.monotonic() - due_s
-        if late_s > period_ms / 1000:
-            return False  # a whole period behind: this tick was missed
-        if late_s < 0:
-            time.sleep(-late_s)
-        return True
+    def wait_for_tick(self, tick: int, period_ms: int) -> int:
+        wait_s = self.seconds_until(tick, period_ms)
+        if wait_s > 0:
+            self._sleep(wait_s)
+            return 0
+        skipped = math.floor(-wait_s * 1000 / period_ms)
+        self._skipped += skipped
+        return skipped

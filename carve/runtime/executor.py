@@ -3,6 +3,9 @@
 One loop drives one tree: wait for the tick to be due (simulated or wall clock), let the
 world advance (a physics step, in lock-step with simulated time), tick the root through
 the pure step function, and tell every observer (trace writer, monitors) what happened.
+On the wall clock a tick that could not start within a period of its due time skips
+the periods it missed (``TickRecord.missed_periods``) instead of catching up, so the
+ticks stay a period apart (see :mod:`carve.runtime.clock`).
 A stop request (Ctrl-C, a monitor asking to halt) ends the loop after the current tick
 and halts the whole tree, so every RUNNING skill is told to stop; how long a halt may
 wait for a skill's acknowledgement is the leaves' business (their ``timeout_s``).
@@ -49,7 +52,7 @@ class TickRecord:
     wall_s: float  # wall time the tick took, in [s]
     result: TickResult
     state: TreeState  # the tree's state after the tick
-    missed: bool = False  # the wall clock was a period or more late for this tick
+    missed_periods: int = 0  # periods the wall clock skipped before this tick (see carve.runtime.clock)
 
 
 class TickObserver(Protocol):
@@ -70,7 +73,7 @@ class RunSummary:
     ticks: int
     simulated_s: float  # clock time at the end, in [s]
     wall_s: float
-    missed_ticks: int
+    missed_periods: int  # periods skipped because a tick ran late (wall clock only)
     reason: str = ""
 
 
@@ -123,8 +126,8 @@ class Executor:
                 if self._stop.is_set():
                     outcome = "STOPPED"
                     break
-                on_time = self.clock.wait_for_tick(tick, self.period_ms)
-                missed += not on_time
+                skipped = self.clock.wait_for_tick(tick, self.period_ms)
+                missed += skipped
                 if tick and self.advance_world is not None:
                     self.advance_world(self.period_ms / 1000)
                 now_ms = self.clock.now_ms()
@@ -137,7 +140,8 @@ class Executor:
                     if end_tick is not None:
                         end_tick()
                 tick += 1
-                record = TickRecord(tick, now_ms, time.perf_counter() - tick_start, result, state, not on_time)
+                record = TickRecord(tick, now_ms, time.perf_counter() - tick_start, result, state,
+                                    skipped)
                 for observer in self.observers:
                     observer.on_tick(record)
                 if result.status is not Status.RUNNING:

@@ -358,7 +358,7 @@ class Run:
         reason = f" ({summary.reason})" if summary.reason and summary.outcome == "STOPPED" else ""
         print(f"\n{summary.outcome}{reason} after {summary.ticks} ticks: {summary.simulated_s:.1f} s "
               f"{'on the wall clock' if self.options.realtime else 'simulated'}, {summary.wall_s:.3f} s wall time, "
-              f"{summary.missed_ticks} missed ticks", file=out)
+              f"{summary.missed_periods} missed periods", file=out)
         print(f"monitors: {counts['satisfied']} satisfied, {counts[VIOLATED]} violated, {counts[PENDING]} pending",
               file=out)
         liveness = {p.name for p in self.monitor.properties.liveness()} if self.monitor.properties else set()

@@ -30,7 +30,7 @@ def test_executor_ticks_until_the_root_completes_on_simulated_time() -> None:
     summary = Executor(tree(body), ScriptedLeaves(parse_script_text("go: R, R, S\ngrasp: S")),
                        observers=[recorder]).run()
     assert recorder.lines == ["1@0 RUNNING go:R", "2@100 RUNNING go:R", "3@200 SUCCESS go:S grasp:S"]
-    assert (summary.outcome, summary.ticks, summary.simulated_s, summary.missed_ticks) == ("SUCCESS", 3, 0.2, 0)
+    assert (summary.outcome, summary.ticks, summary.simulated_s, summary.missed_periods) == ("SUCCESS", 3, 0.2, 0)
 
 
 def test_executor_advances_the_world_by_one_period_before_each_later_tick() -> None:
@@ -65,7 +65,7 @@ def test_a_stop_request_ends_the_run_after_the_current_tick_and_halts_the_tree()
 def test_the_wall_clock_holds_the_tick_period() -> None:
     summary = Executor(tree('<A name="go"/>'), ScriptedLeaves(parse_script_text("go: R*5, S")), period_ms=20,
                        clock=WallClock()).run()
-    assert summary.ticks == 6 and summary.missed_ticks == 0 and 0.09 <= summary.wall_s < 0.5
+    assert summary.ticks == 6 and summary.missed_periods == 0 and 0.09 <= summary.wall_s < 0.5
 
 
 def test_the_same_run_twice_gives_the_same_ticks() -> None:

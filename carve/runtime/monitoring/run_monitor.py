@@ -184,9 +184,10 @@ class RunMonitor:
         report = self._contracts(facts, Worlds(previous, start, world, self.stale), faults)
         self.world_monitor.on_tick(record.tick, previous, world, report.assigned, error, self.stale)
         self.propagation.on_tick(record.tick, timings, faults)
-        if record.missed:
-            self.board.violate(PERIOD, record.tick, f"tick {record.tick} started a period or more late "
-                                                    f"(every {self.settings.period_ms} ms)")
+        if record.missed_periods:
+            self.board.violate(PERIOD, record.tick, f"tick {record.tick} started {record.missed_periods} "
+                                                    f"period(s) late (every {self.settings.period_ms} ms): "
+                                                    f"the previous tick overran")
         if self.properties is not None and self.bound is not None:
             self.properties.step(RunView(self.evaluator, facts, world, tuple(report.precondition_violations),
                                          resource_conflicts(self.bound, facts)))
