@@ -59,6 +59,7 @@ import itertools
 from dataclasses import dataclass, field
 from typing import Callable, Hashable, Iterable, Mapping, Sequence, cast
 
+from carve.check.pure_subtrees import SubtreeMemo, pure_subtrees
 from carve.errors import CarveError, SourceLocation
 from carve.model.contracts import BoundModel, Contract, LeafKind, Outcome
 from carve.model.expr import (BUILTIN_FUNCTIONS, Call, Compiled, Expr, FloatLiteral, FunctionRegistry, FunctionSpec,
@@ -67,7 +68,7 @@ from carve.model.expr import Environment as ExprEnvironment
 from carve.model.expr.ast import children
 from carve.model.expr.errors import Fault
 from carve.model.expr.values import describe, to_bool
-from carve.model.ir import Category, Tree
+from carve.model.ir import Category, Node, Tree
 from carve.model.observables import NODE_OBSERVABLES, OBSERVABLE_NAMES, ROOT, STATUS_VALUES, TICK, resolve_node
 from carve.model.properties import Property, PropertyKind
 from carve.model.world import Assignment, Domain, Kind, Variable
@@ -199,6 +200,11 @@ class _Decider:
     def choose(self, labels: Sequence[Label], what: str) -> int:
         raise NotImplementedError
 
+    def take(self, labels: Sequence[Label]) -> bool:
+        """Whether the single-option choices ``labels``, in order, may count as made
+        without asking (a pure subtree answered from memory); False: ask for each."""
+        return False
+
 
 class _Pruned(Exception):
     """A steered exploration met a leaf event other than the expected one."""
@@ -245,6 +251,8 @@ class _Explorer(_Decider):
         i = len(self.taken)
         k = self.prefix[i] if i < len(self.prefix) else 0
         if self.steering is None:
+            if len(labels) == 1:  # no alternative to explore (and pure subtrees skip these choices)
+                return 0
             self.taken.append(k)
             self.sizes.append(len(labels))
             return k
@@ -254,6 +262,9 @@ class _Explorer(_Decider):
         self.taken.append(k)
         self.sizes.append(len(allowed))
         return allowed[k]
+
+    def take(self, labels: Sequence[Label]) -> bool:
+        return self.steering is None  # single-option choices are not recorded
 
 
 class _Replayer(_Decider):
@@ -278,6 +289,13 @@ class _Replayer(_Decider):
                 return k
         raise ChoiceError(f"tick {self.tick}: the recorded choice is not allowed for {what}",
                           expected=f"one of: {allowed}", found=_describe_label(wanted))
+
+    def take(self, labels: Sequence[Label]) -> bool:
+        end = self.position + len(labels)
+        if self.expected[self.position:end] != list(labels):
+            return False  # the walk says which choice is not allowed
+        self.position = end
+        return True
 
     def finish(self) -> None:
         if self.position < len(self.expected):
@@ -521,6 +539,9 @@ class System:
         #: Set when a tickOnce was found that can re-tick forever (its passes repeat); carve
         #: explores the ticks that end and leaves the endless ones out.
         self.endless_ticks = False
+        self._oracle: _Oracle | None = None  # the leaves of the step being computed
+        for top, uids, reads in pure_subtrees(self.engine.root, self._quick_reads):
+            SubtreeMemo(top, uids, self.engine.machine, self._reading(reads), self._records, self._accept)
         root_runner = next(r for r in self.engine.runners if r.uid == self.engine.root.uid)
         inner = root_runner.execute
 
@@ -734,10 +755,12 @@ class System:
         oracle = _Oracle(self, world, dict(state.running), decider)
         if isinstance(decider, _Explorer) and self.mode is TickMode.ONCE:
             self._pass_hook = self._repeat_detector(world, oracle)
+        self._oracle = oracle
         try:
             new_tree, result = self.engine.step(tree_state, oracle, self.mode)
         finally:
             self._pass_hook = None
+            self._oracle = None
         started = frozenset(result.started)
         # what the tick did
         last: dict[int, int] = {}
@@ -826,6 +849,35 @@ class System:
             elif data is not None:
                 memory[uid] = max(cast(int, data) - later, 0)
         return TreeState(tree.status, tuple(memory), tree.blackboard, 0, tree.wake_up, 0)
+
+    # --- pure subtrees (carve.check.pure_subtrees) -----------------------------------------------
+
+    def _quick_reads(self, node: Node) -> tuple[str, ...] | None:
+        """The names a leaf's answer is a function of, when it is a `returns` condition without `requires`."""
+        plan = self._plan(node.uid, node.category)
+        return plan.returns_reads if plan.answers is not None and plan.requires is None else None
+
+    def _reading(self, reads: tuple[str, ...]) -> Callable[[], Hashable | None]:
+        """The values of ``reads`` in the step being computed (None: walk the subtree)."""
+        def reading() -> Hashable | None:
+            oracle = self._oracle
+            if oracle is None:
+                return None
+            get = oracle.env.get
+            try:
+                return tuple((type(value), value) for value in map(get, reads))
+            except KeyError:  # an unset entry: the walk reports it
+                return None
+
+        return reading
+
+    def _records(self) -> list[LeafChoice]:
+        assert self._oracle is not None
+        return self._oracle.records
+
+    def _accept(self, labels: Sequence[Label]) -> bool:
+        assert self._oracle is not None
+        return self._oracle.decider.take(labels)
 
     @functools.cache
     def leaf_description(self, uid: int) -> str:
