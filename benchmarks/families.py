@@ -118,9 +118,9 @@ def random_tree(size: int, seed: int = 0) -> Family:
     """About ``size`` nodes of Sequences/Fallbacks over skill leaves with contracts.
 
     Each skill ``S<k>`` may succeed (setting ``v<k> := true``) or fail; a level counter
-    ``level`` counts successes of the last skill up to 3. Property ``safe`` (holds):
-    ``level <= 3``. Property ``planted`` (violated): ``!(v0 && v1)`` — reachable once the
-    first two skills have succeeded.
+    ``level`` (declared 0..5) counts successes up to 3. Property ``safe`` (holds, but not
+    by the declared range alone): ``level <= 3``. Property ``planted`` (violated):
+    ``!(v0 && v1)`` — reachable once the first two skills have succeeded.
     """
     rng = random.Random(seed)
     skills = max(2, size // 4)
@@ -147,7 +147,7 @@ def random_tree(size: int, seed: int = 0) -> Family:
     world = "\n".join(f"  v{k}: {{type: bool, initial: false}}" for k in range(skills))
     contracts = f"""world:
 {world}
-  level: {{type: int, min: 0, max: 3, initial: 0}}
+  level: {{type: int, min: 0, max: 5, initial: 0}}
 contracts:
   Skill:
     kind: action

@@ -26,8 +26,10 @@ step), expanding states on demand so that several properties share one graph
   decomposed again. A fair component gives a lasso: a shortest path to it, then a cycle
   inside it through one state of each kind required. None -> PROVED.
 
-Limits: ``max_states`` distinct system states and ``timeout_s`` seconds per property;
-reaching either gives UNKNOWN with the number of states explored and, for searches,
+Limits: ``max_states`` distinct system states, ``timeout_s`` seconds per property and,
+optionally, ``tick_timeout_s`` seconds to enumerate the ways one tick from one state can
+go (a tick that branches exponentially would otherwise take the whole time on the
+first state); reaching any gives UNKNOWN with the number of states explored and, for searches,
 the number of root ticks that were checked completely (``bound``).
 """
 
@@ -67,9 +69,12 @@ class LimitReached(Exception):
 class ExplicitGraph:
     """The reachable states of a system, expanded on demand and kept for reuse."""
 
-    def __init__(self, system: System, max_states: int = DEFAULT_MAX_STATES) -> None:
+    def __init__(self, system: System, max_states: int = DEFAULT_MAX_STATES,
+                 tick_timeout_s: float | None = None) -> None:
         self.system = system
         self.max_states = max_states
+        self.tick_timeout_s = tick_timeout_s
+        self._tick_deadline: float | None = None
         self.graph: nx.DiGraph = nx.DiGraph()
         self.initial = list(dict.fromkeys(system.initial_states()))
         for state in self.initial:
@@ -87,15 +92,24 @@ class ExplicitGraph:
         return int(self.graph.number_of_nodes())
 
     def check_time(self) -> None:
-        if self.deadline is not None and time.monotonic() > self.deadline:
+        now = time.monotonic()
+        if self.deadline is not None and now > self.deadline:
             raise LimitReached(f"timeout after {self.timeout_s:g} s ({self.states} states explored)")
+        if self._tick_deadline is not None and now > self._tick_deadline:
+            raise LimitReached(f"one tick has more ways to go than {self.tick_timeout_s:g} s could enumerate "
+                               f"({self.states} states explored)")
 
     def successors(self, state: SystemState) -> list[SystemState]:
         known = self._successors.get(state)
         if known is not None:
             return known
         self.check_time()
-        steps = self.system.successors(state, self.check_time)
+        if self.tick_timeout_s is not None:
+            self._tick_deadline = time.monotonic() + self.tick_timeout_s
+        try:
+            steps = self.system.successors(state, self.check_time)
+        finally:
+            self._tick_deadline = None
         graph = self.graph
         new = {after for _, after in steps if after not in graph}
         if graph.number_of_nodes() + len(new) > self.max_states:
@@ -418,7 +432,8 @@ def check_explicit(system: System, prop: Property, *, timeout_s: float = DEFAULT
 
 
 def check_all(system: System, props: Sequence[Property], *, timeout_s: float = DEFAULT_TIMEOUT_S,
-              max_states: int = DEFAULT_MAX_STATES, give_up: bool = False) -> list[CheckResult]:
+              max_states: int = DEFAULT_MAX_STATES, give_up: bool = False,
+              tick_timeout_s: float | None = None) -> list[CheckResult]:
     """Decide every property, sharing one graph among the properties that need the same
     tick cap (those that do not mention ``tick`` share the smallest graph), whose states
     keep what any of them observes; ``timeout_s`` applies to each property. With
@@ -431,7 +446,8 @@ def check_all(system: System, props: Sequence[Property], *, timeout_s: float = D
         cap = max(system.tick_cap, tick_cap_for([prop]))
         graph = graphs.get(cap)
         if graph is None:
-            graph = graphs[cap] = ExplicitGraph(system.with_tick_cap(cap).with_observed(observed), max_states)
+            graph = graphs[cap] = ExplicitGraph(system.with_tick_cap(cap).with_observed(observed), max_states,
+                                                tick_timeout_s)
         if give_up and graph.gave_up is not None:
             results.append(CheckResult(prop, Verdict.UNKNOWN, ENGINE, None, None, graph.gave_up, 0.0, graph.states))
             continue

@@ -36,8 +36,8 @@ def _distinct(ts: TransitionSystem, a: dict[str, z3.ExprRef], b: dict[str, z3.Ex
 
 
 def _step_query(ts: TransitionSystem, k: int, target: bool, deadline: Deadline | None, tag: str,
-                strengthening: z3.BoolRef) -> Answer:
-    """Whether k+1 distinct good states in a row can be followed by a bad one (SAT: yes)."""
+                strengthening: z3.BoolRef, distinct: bool = True) -> Answer:
+    """Whether k+1 good states (``distinct`` ones) in a row can be followed by a bad one (SAT: yes)."""
     solver = new_solver(deadline)
     unroller = Unroller(ts, tag)
     for j in range(k + 2):
@@ -46,10 +46,39 @@ def _step_query(ts: TransitionSystem, k: int, target: bool, deadline: Deadline |
     for j in range(k + 1):
         solver.add(unroller.trans(j))
         solver.add(_good(ts, unroller.state(j), target))
-        for i in range(j):
+        for i in range(j if distinct else 0):
             solver.add(_distinct(ts, unroller.state(i), unroller.state(j)))
     solver.add(z3.Not(_good(ts, unroller.state(k + 1), target)))
     return check(solver, deadline=deadline).answer
+
+
+def local_induction(ts: TransitionSystem, *, max_k: int, checked_ticks: int, deadline: Deadline | None = None,
+                    max_share: float = 0.5) -> tuple[int, int] | None:
+    """A proof of the invariant on abstractions (:meth:`TransitionSystem.localized`).
+
+    The first abstraction keeps the variables the property reads; each next one also
+    those their next values read, while it keeps at most ``max_share`` of the state. On
+    each, the inductive step "k+1 good states in a row, then a bad one" is asked for
+    k <= min(``max_k``, ``checked_ticks``) -- without the distinct-states constraint,
+    which is sound only on the system itself. ``checked_ticks`` is how many ticks a
+    bounded search found free of violations and faults on the full system: the base
+    case. Returns (k, variables kept) of the proof, or None."""
+    if ts.bad_formula is None:
+        return None
+    keep = ts.state_names(ts.bad_formula)
+    while len(keep) <= max_share * len(ts.state):
+        local = ts.localized(keep)
+        for k in range(min(max_k, checked_ticks) + 1):
+            answer = _step_query(local, k, False, deadline, "l", z3.BoolVal(True), distinct=False)
+            if answer is Answer.UNSAT:
+                return k, len(keep)
+            if answer is Answer.UNKNOWN:
+                return None
+        wider = ts.depends_on(keep)
+        if wider == keep:
+            return None
+        keep = wider
+    return None
 
 
 def houdini(ts: TransitionSystem, candidates: Sequence[z3.BoolRef], deadline: Deadline | None = None,
@@ -145,4 +174,4 @@ def kinduction(ts: TransitionSystem, *, max_k: int, deadline: Deadline | None = 
     return Outcome(Answer.UNSAT, None, max_k, f"not {max_k + 1}-inductive")
 
 
-__all__ = ["kinduction", "houdini", "End"]
+__all__ = ["kinduction", "houdini", "local_induction", "End"]

@@ -1,8 +1,9 @@
 """Lints that fall out of the model: problems worth a look even when every property holds.
 
 - ``never-ticked``: a node no reachable run ever ticks (explored with the explicit
-  engine, so only for models it can enumerate); under a Fallback this means the earlier
-  children always succeed, so the later ones are dead.
+  engine, so only for models it can enumerate within a state limit and a time limit);
+  under a Fallback this means the earlier children always succeed, so the later ones
+  are dead.
 - ``no-contract``: a leaf without a contract (carve assumed "anything may happen").
 - ``read-never-written``: a blackboard entry the tree reads that nothing in the tree
   writes: no script, output port, SetBlackboard or contract effect (only its declared
@@ -11,6 +12,7 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 from carve.check.explicit import ExplicitGraph, LimitReached
@@ -22,6 +24,9 @@ from carve.model.ir import Node, PortKind, Tree
 
 _FALLBACKS = ("Fallback", "ReactiveFallback", "AsyncFallback", "FallbackStar")
 _SCRIPT_PORTS = {"Script": "code", "ScriptCondition": "code", "Precondition": "if"}
+#: How long the never-ticked lint may explore, in [s] (one tick of a large tree can branch
+#: exponentially; past this the lint says nothing).
+LINT_TIMEOUT_S = 5.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -34,20 +39,24 @@ class Lint:
         return f"{self.location}: warning: {self.message} [{self.rule}]"
 
 
-def lint(tree: Tree, bound: BoundModel, system: System | None = None, max_states: int = 20_000) -> list[Lint]:
-    """Every lint of the tree; reachability lints only when the model has <= max_states."""
+def lint(tree: Tree, bound: BoundModel, system: System | None = None, max_states: int = 20_000,
+         timeout_s: float = LINT_TIMEOUT_S) -> list[Lint]:
+    """Every lint of the tree; reachability lints only when the model has <= max_states
+    and is explored within ``timeout_s`` [s]."""
     found = [Lint("no-contract", f"leaf {tree.node(uid).name} ({tree.node(uid).id}) has no contract: "
                                  "anything may happen", tree.node(uid).location) for uid in bound.assumed]
     found += _unwritten_entries(tree, bound)
     if system is not None:
-        found += _never_ticked(tree, system, max_states)
+        found += _never_ticked(tree, system, max_states, timeout_s)
     return found
 
 
-def _never_ticked(tree: Tree, system: System, max_states: int) -> list[Lint]:
+def _never_ticked(tree: Tree, system: System, max_states: int, timeout_s: float) -> list[Lint]:
     # Observing nothing keeps the graph smallest; the system still collects every node ticked.
     system = system.with_observed(Observed(frozenset(), conflicts=False, violations=False))
     graph = ExplicitGraph(system, max_states)
+    graph.timeout_s = timeout_s
+    graph.deadline = time.monotonic() + timeout_s
     todo = list(graph.initial)
     seen = set(todo)
     try:

@@ -8,8 +8,11 @@ liveness-to-safety), and ``auto``:
 1. the explicit engine when the model is small (it finishes within a small state and
    time budget);
 2. otherwise a short BMC run for a quick counterexample (a lasso for liveness);
-3. then PDR for a proof (or a deep counterexample), k-induction if PDR gives up;
-4. otherwise HOLDS_UP_TO the depth BMC reached.
+3. for an invariant: induction on abstractions that keep only the variables the property
+   depends on (BMC's ticks free of violations are the base case: the initial states
+   before the quick run, all it checked after it), then plain k-induction;
+4. then PDR for a proof (or a deep counterexample), k-induction if PDR gives up;
+5. otherwise HOLDS_UP_TO the depth BMC reached.
 
 Every symbolic verdict is backed by the concrete :class:`~carve.check.system.System`:
 a counterexample (or witness) is replayed with :func:`~carve.check.replay.guided_replay`
@@ -29,7 +32,7 @@ from carve.check.bmc import End, Outcome, Path, bmc
 from carve.check.explicit import check_explicit
 import z3  # type: ignore[import-untyped]
 
-from carve.check.kinduction import houdini, kinduction
+from carve.check.kinduction import houdini, kinduction, local_induction
 from carve.check.liveness import lasso, liveness_to_safety, loop_start
 from carve.check.pdr import pdr
 from carve.check.replay import guided_replay
@@ -54,6 +57,8 @@ AUTO_BMC_DEPTH = 25
 #: ``auto``: plain k-induction (no lemmas) up to this k, on this share of what is left.
 AUTO_PLAIN_K = 2
 AUTO_PLAIN_SHARE = 0.2
+#: ``auto``: induction on localized abstractions, on this share of what is left.
+AUTO_LOCAL_SHARE = 0.2
 #: Houdini's share of what is left of a property's budget.
 HOUDINI_SHARE = 0.3
 #: Depth limits when an engine runs until its budget is spent.
@@ -237,6 +242,19 @@ class _Check:
                                               lemmas=[]),
                            "kind", path_states=self.l2s_path if self.liveness else None)
 
+    def local_induction(self, checked_ticks: int) -> CheckResult | None:
+        """PROVED by induction on an abstraction (:func:`local_induction`), on a share of the budget;
+        ``checked_ticks`` ticks from the start were found free of violations and faults."""
+        remaining = self.deadline.remaining()
+        budget = Deadline(None if remaining is None else remaining * AUTO_LOCAL_SHARE)
+        ts = self.ts()
+        proof = local_induction(ts, max_k=AUTO_PLAIN_K, checked_ticks=checked_ticks, deadline=budget)
+        if proof is None:
+            return None
+        k, kept = proof
+        return self.result(Verdict.PROVED, "kind", f"holds on every path ({k + 1}-inductive on an abstraction that "
+                                                   f"keeps {kept} of {len(ts.state)} state variables)")
+
     def kind(self, max_k: int = DEFAULT_MAX_DEPTH) -> CheckResult:
         def run() -> Outcome:
             problem, lemmas = self.safety_ts()
@@ -280,10 +298,21 @@ class _Check:
             if explicit:
                 return renamed(first, "auto:explicit", f"{first.reason}; {unsupported}")
             return self.result(Verdict.UNKNOWN, "auto", str(unsupported))
+        if not self.reachable and not self.liveness:
+            # an invariant 1-inductive on an abstraction needs only its initial states checked
+            initial = self.bmc(max_depth=0)
+            if initial.verdict is Verdict.HOLDS_UP_TO and initial.bound == 0:
+                local = self.local_induction(0)
+                if local is not None:
+                    return renamed(local, "auto:kind")
         quick = Deadline(min((timeout_s or 60.0) * AUTO_BMC_SHARE, self.deadline.remaining() or 1e9))
         found = self.bmc(max_depth=AUTO_BMC_DEPTH, deadline=quick)
         if found.verdict in (Verdict.VIOLATED,) or (self.reachable and found.verdict is Verdict.PROVED):
             return renamed(found, "auto:bmc")
+        if found.verdict is Verdict.HOLDS_UP_TO and found.bound and not self.liveness:
+            local = self.local_induction(found.bound)
+            if local is not None:
+                return renamed(local, "auto:kind")
         if not self.reachable:
             plain = self.plain_induction()
             if plain.verdict in (Verdict.PROVED, Verdict.VIOLATED):

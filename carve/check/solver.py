@@ -4,13 +4,20 @@ Every engine asks :func:`new_solver` / :func:`new_fixedpoint` for a configured z
 object and :func:`check` for an answer. z3's ``unknown`` (a timeout, a resource limit,
 an incomplete tactic) is its own :class:`Answer` with z3's ``reason_unknown``: never
 read as "no counterexample". Seeds are fixed so that two runs give the same answers.
+
+z3's ``timeout`` option is not always honoured (a query on a large unrolling was seen
+to run ten times past it, using gigabytes), so every query with a deadline also has a
+watchdog that interrupts z3 once the deadline has passed by :data:`GRACE_S`.
 """
 
 from __future__ import annotations
 
+import contextlib
 import enum
+import threading
 import time
 from dataclasses import dataclass
+from typing import Iterator
 
 import z3  # type: ignore[import-untyped]
 
@@ -28,6 +35,10 @@ SPACER_OPTIONS: dict[str, object] = {
     "spacer.random_seed": SEED,
     "generate_proof_trace": False,
 }
+
+
+#: How long past its deadline a query runs before the watchdog interrupts z3, in [s].
+GRACE_S = 0.5
 
 
 class Answer(enum.Enum):
@@ -97,10 +108,32 @@ def check(solver: z3.Solver, *assumptions: z3.BoolRef, deadline: Deadline | None
             return Result(Answer.UNKNOWN, "timeout")
         set_timeout(solver, deadline)
     try:
-        answer = solver.check(*assumptions)
+        with _watchdog(deadline):
+            answer = solver.check(*assumptions)
     except z3.Z3Exception as exc:  # e.g. canceled
         return Result(Answer.UNKNOWN, f"z3: {exc}")
+    if answer == z3.unknown and deadline is not None and deadline.expired():
+        return Result(Answer.UNKNOWN, "timeout")  # z3 says "canceled" or "interrupted"
     return _result(answer, solver)
+
+
+@contextlib.contextmanager
+def _watchdog(deadline: Deadline | None) -> Iterator[None]:
+    """Interrupts z3 if the query is still running :data:`GRACE_S` after ``deadline``.
+
+    z3 forgets an interrupt that finds nothing running, so a watchdog that fires just
+    after its query returned does not cancel the next one."""
+    remaining = deadline.remaining() if deadline is not None else None
+    if remaining is None:
+        yield
+        return
+    timer = threading.Timer(remaining + GRACE_S, z3.main_ctx().interrupt)
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()
 
 
 def _result(answer: z3.CheckSatResult, engine: z3.Solver | z3.Fixedpoint) -> Result:
@@ -125,7 +158,8 @@ def query(fp: z3.Fixedpoint, goal: z3.ExprRef, deadline: Deadline | None = None)
     if deadline is not None and deadline.expired():
         return Result(Answer.UNKNOWN, "timeout")
     try:
-        answer = fp.query(goal)
+        with _watchdog(deadline):
+            answer = fp.query(goal)
     except z3.Z3Exception as exc:
         return Result(Answer.UNKNOWN, f"z3: {exc}")
     return _result(answer, fp)
@@ -133,6 +167,9 @@ def query(fp: z3.Fixedpoint, goal: z3.ExprRef, deadline: Deadline | None = None)
 
 def is_valid(formula: z3.BoolRef, deadline: Deadline | None = None, *, cap_s: float | None = None) -> Result:
     """UNSAT when ``formula`` is valid (its negation has no model), by a fresh solver."""
-    solver = new_solver(deadline, cap_s=cap_s)
+    budget = deadline.remaining() if deadline is not None else None
+    if cap_s is not None:
+        budget = cap_s if budget is None else min(budget, cap_s)
+    solver = new_solver()
     solver.add(z3.Not(formula))
-    return check(solver)
+    return check(solver, deadline=Deadline(budget))

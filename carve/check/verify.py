@@ -2,8 +2,9 @@
 
 ``auto`` runs the explicit engine first, on one graph shared by every property, within a
 state limit and a time that is a share of every property's time together (the graph is
-built once for all of them), at most one property's time; the properties it cannot
-decide there (the graph is too big) go to the symbolic portfolio
+built once for all of them), at most half of one property's time, so the first property
+keeps time for the symbolic engines when the graph cannot be built, and it gives up early
+on a tick that branches too much to enumerate; the properties it cannot decide there (the graph is too big) go to the symbolic portfolio
 (:func:`carve.check.portfolio.check`) with what is left of their time. Every other
 engine decides each property on its own.
 """
@@ -25,6 +26,11 @@ from carve.runtime.machine import TickMode
 
 #: ``auto``: the least time [s] worth giving the symbolic engines after the explicit one.
 MIN_SYMBOLIC_S = 1.0
+#: ``auto``: the explicit engine's time for all properties, at most this share of one property's.
+AUTO_EXPLICIT_MAX_SHARE = 0.5
+#: ``auto``: the share of the explicit engine's time that one tick from one state may take
+#: to enumerate (past it the tick branches too much for the explicit engine).
+AUTO_TICK_SHARE = 0.1
 
 
 def verify(tree: Tree, bound: BoundModel, props: Sequence[Property], *, engine: str = "auto",
@@ -37,8 +43,9 @@ def verify(tree: Tree, bound: BoundModel, props: Sequence[Property], *, engine: 
         return check_all(system, props, timeout_s=timeout_s)
     if engine != "auto":
         return [check(tree, bound, prop, engine, timeout_s, mode, period_ms=period_ms) for prop in props]
-    explicit_s = min(timeout_s, timeout_s * AUTO_EXPLICIT_SHARE * len(props))
-    first = check_all(system, props, timeout_s=explicit_s, max_states=AUTO_EXPLICIT_STATES, give_up=True)
+    explicit_s = timeout_s * min(AUTO_EXPLICIT_MAX_SHARE, AUTO_EXPLICIT_SHARE * len(props))
+    first = check_all(system, props, timeout_s=explicit_s, max_states=AUTO_EXPLICIT_STATES, give_up=True,
+                      tick_timeout_s=explicit_s * AUTO_TICK_SHARE)
     results = []
     for prop, result in zip(props, first):
         left_s = timeout_s - result.seconds

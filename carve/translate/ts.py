@@ -262,6 +262,45 @@ class TransitionSystem:
             passes=self.passes, mode=self.mode, notes=self.notes + (f"{len(fixed)} variables fixed",),
             stats=self.stats, candidates=tuple(subb(c) for c in self.candidates)), fixed, [subb(c) for c in rest])
 
+    def localized(self, keep: frozenset[str]) -> TransitionSystem:
+        """An over-approximation that keeps only the state variables ``keep``: every other
+        one becomes an input, free at every tick, and faults are not told apart.
+
+        Every path of this TS, projected on ``keep``, is a path of the localized one, so
+        an invariant over ``keep`` that the localized TS preserves holds on every path of
+        this one. Its paths are not decoded: a counterexample may be spurious."""
+        free = tuple(var for var in self.state if var.name not in keep)
+        return TransitionSystem(
+            state=tuple(var for var in self.state if var.name in keep), inputs=self.inputs + free,
+            init_formula=self.init_formula, next_terms={k: v for k, v in self.next_terms.items() if k in keep},
+            input_constraint=self.input_constraint, observables={}, observable_kinds={},
+            bad_formula=self.bad_formula, target_formula=self.target_formula, passes=self.passes, mode=self.mode,
+            notes=self.notes + (f"localized to {len(keep)} of {len(self.state)} state variables",),
+            stats=self.stats)
+
+    def state_names(self, *terms: z3.ExprRef) -> frozenset[str]:
+        """The state variables whose current value ``terms`` read."""
+        names = {var.name for var in self.state}
+        found: set[str] = set()
+        seen: set[int] = set()
+        stack = list(terms)
+        while stack:
+            term = stack.pop()
+            key = term.get_id()
+            if key in seen:
+                continue
+            seen.add(key)
+            if z3.is_const(term) and term.decl().kind() == z3.Z3_OP_UNINTERPRETED:
+                if term.decl().name() in names:
+                    found.add(term.decl().name())
+            else:
+                stack.extend(term.children())
+        return frozenset(found)
+
+    def depends_on(self, names: frozenset[str]) -> frozenset[str]:
+        """``names`` and the state variables their next values read (one step of the cone of influence)."""
+        return names | self.state_names(*(self.next_terms[name] for name in sorted(names)))
+
     @property
     def core(self) -> tuple[Var, ...]:
         """The variables that determine the future: all but the last tick's observables

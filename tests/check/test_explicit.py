@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import time
 import os
 from pathlib import Path
 from typing import Iterator
@@ -514,3 +515,14 @@ def test_a_bounded_termination_monitor_is_violated_at_its_deadline() -> None:
     assert monitor.status(memory).value == "pending"
     assert monitor.status(monitor.step(memory, FakeView(False, False, root=1))).value == "violated"
     assert monitor.status(monitor.step(memory, FakeView(False, False, root=3))).value == "satisfied"
+
+
+def test_a_tick_that_branches_beyond_the_tick_time_limit_makes_the_search_give_up_early() -> None:
+    # 3^16 ways for the first tick to go: past tick_timeout_s the explicit engine says UNKNOWN, well before timeout_s
+    t = tree("<Sequence>" + "".join(f'<ForceSuccess><A1 name="L{i}"/></ForceSuccess>' for i in range(1, 17)) +
+             "</Sequence>")
+    system = System(t, bind(t, {}, [boolean("a")]))
+    start = time.monotonic()
+    [result] = check_all(system, [prop(K.INVARIANT, formula_text="!a")], timeout_s=60, tick_timeout_s=0.3)
+    assert result.verdict is Verdict.UNKNOWN and "one tick has more ways to go than 0.3 s" in result.reason
+    assert time.monotonic() - start < 10

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 from carve.check.lints import lint
@@ -52,3 +53,20 @@ def test_an_entry_read_but_never_written_is_reported(tmp_path: Path) -> None:
 def test_a_tree_without_problems_has_no_lints(tmp_path: Path) -> None:
     assert _lints(tmp_path, '<Sequence><Script code="n := 1"/><ScriptCondition code="n == 1"/>'
                             '<Work name="w"/></Sequence>') == []
+
+
+def test_the_never_ticked_lint_gives_up_within_its_time_limit_on_a_tick_that_branches_exponentially(
+        tmp_path: Path) -> None:
+    # 3^20 ways for one tick to go: the lint must stop exploring, say nothing, and not hang
+    body = "<Sequence>" + "".join(f'<ForceSuccess><Skill name="s{i}"/></ForceSuccess>' for i in range(20)) + \
+        '<Work name="last"/></Sequence>'
+    (tmp_path / "t.xml").write_text(f'<root BTCPP_format="4"><BehaviorTree ID="M">\n{body}\n</BehaviorTree></root>')
+    (tmp_path / "c.yaml").write_text(CONTRACTS)
+    (tmp_path / "p.yaml").write_text("contracts: [c.yaml]\nproperties: []\n")
+    tree = load_tree(tmp_path / "t.xml")
+    bound, _ = load_for_tree(tmp_path / "p.yaml", tree)
+    start = time.monotonic()
+    found = lint(tree, bound, System(tree, bound), timeout_s=0.5)
+    assert time.monotonic() - start < 5
+    assert not any("never-ticked" in str(item) for item in found)
+    assert any("s0 (Skill) has no contract" in str(item) for item in found)  # the other lints still report
