@@ -11,8 +11,10 @@ from carve.translate.ts import TransitionSystem, Vars
 
 def decode_observations(ts: TransitionSystem, model: z3.ModelRef, v: Vars) -> dict[str, object]:
     out: dict[str, object] = {}
-    for name, term in ts.observables.items():
-        value = model.eval(ts.at(term, v), model_completion=True)
+    names = list(ts.observables)
+    terms = ts.at_all([ts.observables[name] for name in names], v)
+    for name, term in zip(names, terms):
+        value = model.eval(term, model_completion=True)
         kind = ts.observable_kinds.get(name)
         if isinstance(kind, Domain):
             out[name] = concrete(kind, value)

@@ -136,6 +136,15 @@ class TransitionSystem:
         """A term over the canonical current state (and inputs) instantiated at ``v`` (``i``)."""
         return z3.substitute(term, *self._pairs(v, i))
 
+    def at_all(self, terms: Sequence[z3.ExprRef], v: Vars, i: Vars | None = None) -> list[z3.ExprRef]:
+        """:meth:`at` for many terms with one substitution (decoding a long path would
+        otherwise substitute every state variable once per event and observable)."""
+        if not terms:
+            return []
+        pack = z3.Function("carve!pack", *[term.sort() for term in terms], z3.BoolSort())
+        packed = z3.substitute(pack(*terms), *self._pairs(v, i))
+        return [packed.arg(k) for k in range(len(terms))]
+
     def init(self, v: Vars) -> z3.BoolRef:
         return self.at(self.init_formula, v)
 
@@ -193,9 +202,11 @@ class TransitionSystem:
     def decode_events(self, model: z3.ModelRef, v: Vars, i: Vars) -> list[list[tuple[int, int]]]:
         """The leaf events of the transition from ``v`` with inputs ``i``, per pass."""
         passes: list[list[tuple[int, int]]] = [[] for _ in range(self.passes)]
-        for event in self.events:
-            if z3.is_true(model.eval(self.at(event.guard, v, i), model_completion=True)):
-                code = model.eval(self.at(event.code, v, i), model_completion=True)
+        count = len(self.events)
+        terms = self.at_all([event.guard for event in self.events] + [event.code for event in self.events], v, i)
+        for k, event in enumerate(self.events):
+            if z3.is_true(model.eval(terms[k], model_completion=True)):
+                code = model.eval(terms[count + k], model_completion=True)
                 passes[event.pass_index].append((event.uid, int(code.as_long())))
         while len(passes) > 1 and not passes[-1]:
             passes.pop()
