@@ -7,17 +7,20 @@ liveness-to-safety), and ``auto``:
 
 1. the explicit engine when the model is small (it finishes within a small state and
    time budget);
-2. otherwise a short BMC run for a quick counterexample (a lasso for liveness);
+2. for an invariant over world variables: effect induction (:mod:`carve.check.effects`:
+   every initial state and every write of the world keep it, whatever the tree does);
 3. for an invariant: induction on abstractions that keep only the variables the property
-   depends on (BMC's ticks free of violations are the base case: the initial states
-   before the quick run, all it checked after it), then plain k-induction;
-4. then PDR for a proof (or a deep counterexample), k-induction if PDR gives up;
-5. otherwise HOLDS_UP_TO the depth BMC reached.
+   depends on, with the initial states checked by BMC as the base case;
+4. a short BMC run for a quick counterexample (a lasso for liveness), then the localized
+   induction again with BMC's ticks as the base case, and plain k-induction;
+5. then PDR for a proof (or a deep counterexample), k-induction if PDR gives up;
+6. otherwise HOLDS_UP_TO the depth BMC reached.
 
 Every symbolic verdict is backed by the concrete :class:`~carve.check.system.System`:
 a counterexample (or witness) is replayed with :func:`~carve.check.replay.guided_replay`
 and reported only when the replay confirms it; a proof comes from a checked invariant
-(PDR), a re-checked inductive step (k-induction), or an exhausted bound. A path that
+(PDR), a re-checked inductive step (k-induction), one query per writer of the world
+(effect induction), or an exhausted bound. A path that
 ends where BT.CPP would raise is reported as UNKNOWN with the reason; one that needs
 more tickOnce passes than unrolled makes the portfolio translate again with twice the
 passes (up to :data:`MAX_PASSES`).
@@ -28,6 +31,7 @@ from __future__ import annotations
 import time
 from typing import Callable, Sequence
 
+from carve.check import effects
 from carve.check.bmc import End, Outcome, Path, bmc
 from carve.check.explicit import check_explicit
 import z3  # type: ignore[import-untyped]
@@ -292,6 +296,10 @@ class _Check:
                 first = self.result(Verdict.UNKNOWN, "explicit", error.message)
             if first.verdict is not Verdict.UNKNOWN:
                 return renamed(first, "auto:explicit")
+        if not self.reachable and not self.liveness:
+            proof = effects.prove(self.bound, self.prop, self.deadline)
+            if proof is not None:
+                return self.result(Verdict.PROVED, "auto:effects", f"holds on every path ({proof})")
         try:
             self.ts()
         except Unsupported as unsupported:

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from carve.check.explicit import check_explicit
 from carve.check.kinduction import local_induction
-from carve.check.portfolio import _Check, check
+from carve.check.portfolio import _Check
 from carve.check.solver import Deadline
 from carve.check.system import System
 from carve.check.verdict import Verdict
@@ -49,14 +49,6 @@ def test_an_invariant_the_free_variables_can_break_is_not_proved_on_the_abstract
     system = counter_tree(6)
     ts = work(system, prop(PropertyKind.INVARIANT, formula_text="level <= 2")).ts()
     assert local_induction(ts, max_k=2, checked_ticks=0) is None
-
-
-def test_auto_proves_the_counter_invariant_on_the_abstraction_when_the_explicit_engine_is_not_used() -> None:
-    system = counter_tree(6)
-    result = check(system.tree, system.bound, prop(PropertyKind.INVARIANT, formula_text="level <= 3"), "auto", 30,
-                   explicit=False)
-    assert result.verdict is Verdict.PROVED and result.engine == "auto:kind"
-    assert "abstraction that keeps 1 of" in result.reason
 
 
 @settings(max_examples=40, deadline=None,
