@@ -12,9 +12,7 @@ from carve.translate.ts import TransitionSystem, Vars
 def decode_observations(ts: TransitionSystem, model: z3.ModelRef, v: Vars) -> dict[str, object]:
     out: dict[str, object] = {}
     names = list(ts.observables)
-    terms = ts.at_all([ts.observables[name] for name in names], v)
-    for name, term in zip(names, terms):
-        value = model.eval(term, model_completion=True)
+    for name, value in zip(names, ts.evaluate_all([ts.observables[name] for name in names], model, v)):
         kind = ts.observable_kinds.get(name)
         if isinstance(kind, Domain):
             out[name] = concrete(kind, value)

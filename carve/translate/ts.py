@@ -136,14 +136,25 @@ class TransitionSystem:
         """A term over the canonical current state (and inputs) instantiated at ``v`` (``i``)."""
         return z3.substitute(term, *self._pairs(v, i))
 
-    def at_all(self, terms: Sequence[z3.ExprRef], v: Vars, i: Vars | None = None) -> list[z3.ExprRef]:
-        """:meth:`at` for many terms with one substitution (decoding a long path would
-        otherwise substitute every state variable once per event and observable)."""
+    def evaluate_all(self, terms: Sequence[z3.ExprRef], model: z3.ModelRef, v: Vars,
+                     i: Vars | None = None) -> list[z3.ExprRef]:
+        """The values in ``model`` of many terms over the canonical state (and inputs) at
+        ``v`` (``i``): the model's values put in once and the terms simplified together,
+        where evaluating each term alone would walk their shared parts again every time."""
         if not terms:
             return []
+        pairs = [(var.const(), model.eval(v[var.name], model_completion=True)) for var in self.state]
+        if i is not None:
+            pairs += [(var.const(), model.eval(i[var.name], model_completion=True)) for var in self.inputs]
         pack = z3.Function("carve!pack", *[term.sort() for term in terms], z3.BoolSort())
-        packed = z3.substitute(pack(*terms), *self._pairs(v, i))
-        return [packed.arg(k) for k in range(len(terms))]
+        packed = z3.simplify(z3.substitute(pack(*terms), *pairs))
+        values = []
+        for k in range(len(terms)):
+            value = packed.arg(k)
+            if not (z3.is_true(value) or z3.is_false(value) or z3.is_int_value(value)):
+                value = model.eval(value, model_completion=True)  # not ground after all: ask the model
+            values.append(value)
+        return values
 
     def init(self, v: Vars) -> z3.BoolRef:
         return self.at(self.init_formula, v)
@@ -203,11 +214,11 @@ class TransitionSystem:
         """The leaf events of the transition from ``v`` with inputs ``i``, per pass."""
         passes: list[list[tuple[int, int]]] = [[] for _ in range(self.passes)]
         count = len(self.events)
-        terms = self.at_all([event.guard for event in self.events] + [event.code for event in self.events], v, i)
+        values = self.evaluate_all([event.guard for event in self.events] + [event.code for event in self.events],
+                                   model, v, i)
         for k, event in enumerate(self.events):
-            if z3.is_true(model.eval(terms[k], model_completion=True)):
-                code = model.eval(terms[count + k], model_completion=True)
-                passes[event.pass_index].append((event.uid, int(code.as_long())))
+            if z3.is_true(values[k]):
+                passes[event.pass_index].append((event.uid, int(values[count + k].as_long())))
         while len(passes) > 1 and not passes[-1]:
             passes.pop()
         return passes
