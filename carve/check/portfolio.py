@@ -56,7 +56,7 @@ MAX_PASSES = 64
 AUTO_EXPLICIT_SHARE = 0.25
 AUTO_EXPLICIT_STATES = 20_000
 #: ``auto``: the quick BMC run's share of the budget and depth.
-AUTO_BMC_SHARE = 0.15
+AUTO_BMC_SHARE = 0.25
 AUTO_BMC_DEPTH = 25
 #: ``auto``: plain k-induction (no lemmas) up to this k, on this share of what is left.
 AUTO_PLAIN_K = 2

@@ -111,7 +111,7 @@ def check(solver: z3.Solver, *assumptions: z3.BoolRef, deadline: Deadline | None
         with _watchdog(deadline):
             answer = solver.check(*assumptions)
     except z3.Z3Exception as exc:  # e.g. canceled
-        return Result(Answer.UNKNOWN, f"z3: {exc}")
+        return Result(Answer.UNKNOWN, "timeout" if deadline is not None and deadline.expired() else f"z3: {exc}")
     if answer == z3.unknown and deadline is not None and deadline.expired():
         return Result(Answer.UNKNOWN, "timeout")  # z3 says "canceled" or "interrupted"
     return _result(answer, solver)
@@ -161,7 +161,9 @@ def query(fp: z3.Fixedpoint, goal: z3.ExprRef, deadline: Deadline | None = None)
         with _watchdog(deadline):
             answer = fp.query(goal)
     except z3.Z3Exception as exc:
-        return Result(Answer.UNKNOWN, f"z3: {exc}")
+        return Result(Answer.UNKNOWN, "timeout" if deadline is not None and deadline.expired() else f"z3: {exc}")
+    if answer == z3.unknown and deadline is not None and deadline.expired():
+        return Result(Answer.UNKNOWN, "timeout")
     return _result(answer, fp)
 
 

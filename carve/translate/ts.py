@@ -295,7 +295,7 @@ class TransitionSystem:
         return TransitionSystem(
             state=tuple(var for var in self.state if var.name in keep), inputs=self.inputs + free,
             init_formula=self.init_formula, next_terms={k: v for k, v in self.next_terms.items() if k in keep},
-            input_constraint=self.input_constraint, observables={}, observable_kinds={},
+            input_constraint=z3.BoolVal(True), observables={}, observable_kinds={},
             bad_formula=self.bad_formula, target_formula=self.target_formula, passes=self.passes, mode=self.mode,
             notes=self.notes + (f"localized to {len(keep)} of {len(self.state)} state variables",),
             stats=self.stats)
