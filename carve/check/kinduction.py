@@ -53,7 +53,7 @@ def _step_query(ts: TransitionSystem, k: int, target: bool, deadline: Deadline |
 
 
 def local_induction(ts: TransitionSystem, *, max_k: int, checked_ticks: int, deadline: Deadline | None = None,
-                    max_share: float = 0.5) -> tuple[int, int] | None:
+                    max_share: float = 0.5, from_k: int = 0) -> tuple[int, int] | None:
     """A proof of the invariant on abstractions (:meth:`TransitionSystem.localized`).
 
     The first abstraction keeps the variables the property reads; each next one also
@@ -62,13 +62,14 @@ def local_induction(ts: TransitionSystem, *, max_k: int, checked_ticks: int, dea
     k <= min(``max_k``, ``checked_ticks``) -- without the distinct-states constraint,
     which is sound only on the system itself. ``checked_ticks`` is how many ticks a
     bounded search found free of violations and faults on the full system: the base
-    case. Returns (k, variables kept) of the proof, or None."""
+    case. ``from_k``: the smaller k were asked already. Returns (k, variables kept) of the
+    proof, or None."""
     if ts.bad_formula is None:
         return None
     keep = ts.state_names(ts.bad_formula)
     while len(keep) <= max_share * len(ts.state):
         local = ts.localized(keep)
-        for k in range(min(max_k, checked_ticks) + 1):
+        for k in range(from_k, min(max_k, checked_ticks) + 1):
             answer = _step_query(local, k, False, deadline, "l", z3.BoolVal(True), distinct=False)
             if answer is Answer.UNSAT:
                 return k, len(keep)

@@ -246,13 +246,13 @@ class _Check:
                                               lemmas=[]),
                            "kind", path_states=self.l2s_path if self.liveness else None)
 
-    def local_induction(self, checked_ticks: int) -> CheckResult | None:
+    def local_induction(self, checked_ticks: int, from_k: int = 0) -> CheckResult | None:
         """PROVED by induction on an abstraction (:func:`local_induction`), on a share of the budget;
         ``checked_ticks`` ticks from the start were found free of violations and faults."""
         remaining = self.deadline.remaining()
         budget = Deadline(None if remaining is None else remaining * AUTO_LOCAL_SHARE)
         ts = self.ts()
-        proof = local_induction(ts, max_k=AUTO_PLAIN_K, checked_ticks=checked_ticks, deadline=budget)
+        proof = local_induction(ts, max_k=AUTO_PLAIN_K, checked_ticks=checked_ticks, deadline=budget, from_k=from_k)
         if proof is None:
             return None
         k, kept = proof
@@ -306,6 +306,7 @@ class _Check:
             if explicit:
                 return renamed(first, "auto:explicit", f"{first.reason}; {unsupported}")
             return self.result(Verdict.UNKNOWN, "auto", str(unsupported))
+        asked_k = 0  # the localized induction's k asked so far
         if not self.reachable and not self.liveness:
             # an invariant 1-inductive on an abstraction needs only its initial states checked
             initial = self.bmc(max_depth=0)
@@ -313,12 +314,13 @@ class _Check:
                 local = self.local_induction(0)
                 if local is not None:
                     return renamed(local, "auto:kind")
+                asked_k = 1
         quick = Deadline(min((timeout_s or 60.0) * AUTO_BMC_SHARE, self.deadline.remaining() or 1e9))
         found = self.bmc(max_depth=AUTO_BMC_DEPTH, deadline=quick)
         if found.verdict in (Verdict.VIOLATED,) or (self.reachable and found.verdict is Verdict.PROVED):
             return renamed(found, "auto:bmc")
         if found.verdict is Verdict.HOLDS_UP_TO and found.bound and not self.liveness:
-            local = self.local_induction(found.bound)
+            local = self.local_induction(found.bound, from_k=asked_k)
             if local is not None:
                 return renamed(local, "auto:kind")
         if not self.reachable:
