@@ -47,17 +47,17 @@ Entry = tuple[int, tuple[tuple[int, int], ...], tuple[tuple[int, int], ...], tup
               tuple[LeafChoice, ...], tuple[Label, ...]]
 
 
-def pure_subtrees(root: Runner, quick_reads: Callable[[Node], tuple[str, ...] | None]) -> list[tuple[Runner, list[int],
-                                                                                                    tuple[str, ...]]]:
-    """The maximal pure subtrees under ``root``: (top runner, the uids in it, the names its leaves read).
+def pure_subtrees(root: Runner, quick_reads: Callable[[Node], tuple[str, ...] | None]
+                  ) -> list[tuple[Runner, list[Runner], tuple[str, ...]]]:
+    """The maximal pure subtrees under ``root``: (top runner, the runners in it, the names its leaves read).
 
     ``quick_reads(leaf)`` is the names a leaf's answer is a function of, or None when
     the leaf is not a condition answering by its ``returns`` alone.
     """
-    found: list[tuple[Runner, list[int], tuple[str, ...]]] = []
+    found: list[tuple[Runner, list[Runner], tuple[str, ...]]] = []
 
-    def visit(runner: Runner) -> tuple[list[int], set[str]] | None:
-        """The uids and reads of ``runner``'s subtree when it is pure; None otherwise."""
+    def visit(runner: Runner) -> tuple[list[Runner], set[str]] | None:
+        """The runners and reads of ``runner``'s subtree when it is pure; None otherwise."""
         parts = [visit(child) for child in runner.children]
         pure = all(part is not None for part in parts) and not runner.node.scripts
         reads: set[str] = set()
@@ -69,12 +69,12 @@ def pure_subtrees(root: Runner, quick_reads: Callable[[Node], tuple[str, ...] | 
             else:
                 pure = type(runner) in _PURE_CONTROLS
         if pure:
-            uids = [runner.uid]
+            runners = [runner]
             for part in parts:
                 assert part is not None
-                uids.extend(part[0])
+                runners.extend(part[0])
                 reads.update(part[1])
-            return uids, reads
+            return runners, reads
         for child, part in zip(runner.children, parts):
             if part is not None and len(part[0]) >= MIN_NODES:
                 found.append((child, part[0], tuple(sorted(part[1]))))
@@ -96,12 +96,13 @@ class SubtreeMemo:
     answers takes the remembered choices (their labels, in order) as made.
     """
 
-    def __init__(self, top: Runner, uids: Sequence[int], machine: Machine, reading: Callable[[], Hashable | None],
-                 records: Callable[[], list[LeafChoice]], accept: Callable[[tuple[Label, ...]], bool]) -> None:
+    def __init__(self, top: Runner, runners: Sequence[Runner], machine: Machine,
+                 reading: Callable[[], Hashable | None], records: Callable[[], list[LeafChoice]],
+                 accept: Callable[[tuple[Label, ...]], bool]) -> None:
         self.top = top
-        self.inner_uids = [uid for uid in uids if uid != top.uid]
         self.machine = machine
-        self.initial = {uid: runner.initial_memory() for uid, runner in _runners(top).items()}
+        #: the subtree's nodes below the top, with the memory they start with
+        self.initial = {runner.uid: runner.initial_memory() for runner in runners if runner is not top}
         self.reading = reading
         self.records = records
         self.accept = accept
@@ -138,15 +139,5 @@ class SubtreeMemo:
         return status
 
     def _pristine(self) -> bool:
-        status, memory, initial = self.machine.status, self.machine.memory, self.initial
-        return all(status[uid] == IDLE and memory[uid] == initial[uid] for uid in self.inner_uids)
-
-
-def _runners(top: Runner) -> dict[int, Runner]:
-    found: dict[int, Runner] = {}
-    stack = [top]
-    while stack:
-        runner = stack.pop()
-        found[runner.uid] = runner
-        stack.extend(runner.children)
-    return found
+        status, memory = self.machine.status, self.machine.memory
+        return all(status[uid] == IDLE and memory[uid] == start for uid, start in self.initial.items())

@@ -130,11 +130,16 @@ def make_trace(system: System, start: SystemState, choices: Sequence[Choices], p
                            (), (), records(start, 0)))
     state = start
     made: dict[tuple[int, str], TraceEvent] = {}  # one per leaf and outcome: a long trace repeats them
+
+    def event(uid: int, name: str, outcome: str) -> TraceEvent:
+        found = made.get((uid, outcome))
+        if found is None:
+            found = made[(uid, outcome)] = TraceEvent(uid, name, outcome, _line_of(tree, uid))
+        return found
+
     for tick, step_choices in enumerate(choices, start=1):
         after, result = system.step_result(state, step_choices, tick=tick)
-        passes = tuple(tuple(made.get((e.uid, e.outcome)) or made.setdefault(
-            (e.uid, e.outcome), TraceEvent(e.uid, e.name, e.outcome, _line_of(tree, e.uid))) for e in events)
-                       for events in result.passes)
+        passes = tuple(tuple(event(e.uid, e.name, e.outcome) for e in events) for events in result.passes)
         changed = tuple((uid, Status(after.tree.status[uid]).name) for uid in range(1, len(after.tree.status))
                         if after.tree.status[uid] != state.tree.status[uid])
         steps.append(TraceStep(tick, result.status.name, passes, changed, after.world, after.tree.blackboard,

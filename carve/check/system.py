@@ -540,8 +540,8 @@ class System:
         #: explores the ticks that end and leaves the endless ones out.
         self.endless_ticks = False
         self._oracle: _Oracle | None = None  # the leaves of the step being computed
-        for top, uids, reads in pure_subtrees(self.engine.root, self._quick_reads):
-            SubtreeMemo(top, uids, self.engine.machine, self._reading(reads), self._records, self._accept)
+        for top, runners, reads in pure_subtrees(self.engine.root, self._quick_reads):
+            SubtreeMemo(top, runners, self.engine.machine, self._reading(reads), self._records, self._accept)
         root_runner = next(r for r in self.engine.runners if r.uid == self.engine.root.uid)
         inner = root_runner.execute
 

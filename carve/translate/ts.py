@@ -286,11 +286,13 @@ class TransitionSystem:
 
     def localized(self, keep: frozenset[str]) -> TransitionSystem:
         """An over-approximation that keeps only the state variables ``keep``: every other
-        one becomes an input, free at every tick, and faults are not told apart.
+        one becomes an input, free at every tick, the inputs lose their constraints, and
+        faults are not told apart.
 
         Every path of this TS, projected on ``keep``, is a path of the localized one, so
-        an invariant over ``keep`` that the localized TS preserves holds on every path of
-        this one. Its paths are not decoded: a counterexample may be spurious."""
+        an invariant over ``keep`` that the localized TS preserves (from in-domain states to
+        in-domain states: a write outside a domain is a fault) holds in every state this one
+        reaches without a fault. Its paths are not decoded: a counterexample may be spurious."""
         free = tuple(var for var in self.state if var.name not in keep)
         return TransitionSystem(
             state=tuple(var for var in self.state if var.name in keep), inputs=self.inputs + free,

@@ -36,15 +36,15 @@ COUNTER_CONTRACTS = {
 }
 #: the binary-tree benchmark at L = 2: a Fallback tree of "c equals i" between two counting actions
 COUNTER = ('<KeepRunningUntilFailure><Fallback><Sequence>'
-           '<Fallback><Fallback><C ID="C" name="is0"/><C ID="C" name="is1"/></Fallback>'
-           '<Fallback><C ID="C" name="is2"/><C ID="C" name="is3"/></Fallback></Fallback>'
-           '<A ID="A" name="inc"/></Sequence>'
-           '<Sequence><Inverter><AlwaysFailure/></Inverter><A ID="A" name="dec"/></Sequence>'
+           '<Fallback><Fallback><Condition ID="C" name="is0"/><Condition ID="C" name="is1"/></Fallback>'
+           '<Fallback><Condition ID="C" name="is2"/><Condition ID="C" name="is3"/></Fallback></Fallback>'
+           '<Action ID="A" name="inc"/></Sequence>'
+           '<Sequence><Inverter><AlwaysFailure/></Inverter><Action ID="A" name="dec"/></Sequence>'
            '</Fallback></KeepRunningUntilFailure>')
 
 
 def counter_system() -> System:
-    t = tree(COUNTER.replace('<C ID="C"', "<Condition ID=\"C\"").replace('<A ID="A"', '<Action ID="A"'))
+    t = tree(COUNTER)
     return System(t, bind(t, COUNTER_CONTRACTS, [integer("c", 0, 3)]))
 
 
@@ -67,7 +67,7 @@ def test_the_fallback_tree_of_conditions_is_found_as_one_pure_subtree_and_the_ac
     system = counter_system()
     found = pure_subtrees(system.engine.root, system._quick_reads)
     # Inverter(AlwaysFailure) is pure too, but too small to be worth remembering
-    assert [(top.node.name, len(uids), reads) for top, uids, reads in found] == [("Fallback", 7, ("c",))]
+    assert [(top.node.name, len(runners), reads) for top, runners, reads in found] == [("Fallback", 7, ("c",))]
 
 
 def test_each_world_value_walks_the_pure_subtree_once_and_every_step_is_as_without_memory() -> None:
@@ -116,7 +116,7 @@ def test_a_subtree_left_with_memory_after_its_tick_is_never_answered_from_memory
     t = tree('<SequenceWithMemory><C name="c1"/><C name="c2"/></SequenceWithMemory>')
     engine = Engine(t)
     top = engine.root
-    memo = SubtreeMemo(top, [n.uid for n in t.nodes], engine.machine, lambda: (), list, lambda labels: True)
+    memo = SubtreeMemo(top, engine.runners, engine.machine, lambda: (), list, lambda labels: True)
     state = engine.initial_state()
     state, _ = engine.step(state, ScriptedLeaves(parse_script_text("c1: S\nc2: F")), TickMode.ONCE)
     assert not memo.usable and memo.memo == {}  # the index stayed at c2 after the FAILURE
