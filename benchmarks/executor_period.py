@@ -250,6 +250,8 @@ def main() -> None:
             paced_before = bare_rounds(bare_ports, args.leaves, half, args.period_ms)
         if monitor is not None:
             monitor.start()
+        unreachable = leaves.connect(sorted(addresses))
+        assert not unreachable, unreachable
         executor = Executor(tree, recording if monitor is not None else leaves, args.period_ms, clock=WallClock(),
                             observers=[timed], max_ticks=ticks)
         with carve_cpu:

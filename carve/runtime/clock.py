@@ -44,6 +44,9 @@ class SimulatedClock:
 class WallClock:
     """Real time; sleeps until each tick is due, skips missed periods.
 
+    The run's time starts when tick 0 is waited for, not when the clock is made: what
+    the executor does before its first tick (building the engine, connecting to the
+    skills) must not make that tick late.
     ``monotonic`` and ``sleep`` (in [s]) are where the time comes from and how it is
     waited for: ``time``'s own by default.
     """
@@ -52,17 +55,23 @@ class WallClock:
                  sleep: Callable[[float], None] = time.sleep) -> None:
         self._monotonic = monotonic
         self._sleep = sleep
-        self._start_s = monotonic()
+        self._start_s: float | None = None  # monotonic() [s] when tick 0 was due
         self._skipped = 0  # periods skipped so far
 
     def now_ms(self) -> int:
+        if self._start_s is None:
+            return 0
         return round((self._monotonic() - self._start_s) * 1000)
 
     def seconds_until(self, tick: int, period_ms: int) -> float:
         """How long until tick ``tick`` (from 0) is due, in [s] (negative: it is late)."""
+        if self._start_s is None:
+            return 0.0
         return self._start_s + (tick + self._skipped) * period_ms / 1000 - self._monotonic()
 
     def wait_for_tick(self, tick: int, period_ms: int) -> int:
+        if self._start_s is None:
+            self._start_s = self._monotonic() - tick * period_ms / 1000
         wait_s = self.seconds_until(tick, period_ms)
         if wait_s > 0:
             self._sleep(wait_s)

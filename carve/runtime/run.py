@@ -298,6 +298,9 @@ class Run:
             if unobserved:
                 print(f"note: no observer reports {', '.join(unobserved)}: the monitors cannot read "
                       f"{'it' if len(unobserved) == 1 else 'them'}", file=self.err)
+            for server, why in leaves.connect(servers).items():
+                print(f"note: the skill server {server} cannot be reached yet ({why}): its leaves fail "
+                      f"until it answers", file=self.err)
             summary = self.executor.run()
         finally:
             writer.close()

@@ -1,7 +1,7 @@
 """Skill leaves over the network: each leaf tick is a Thrift call to its tick server.
 
-:class:`RemoteLeaves` keeps one connection per server name, opened on first use at the
-address the registry gives. Every socket operation is bounded by ``timeout_s`` [s], so a
+:class:`RemoteLeaves` keeps one connection per server name, opened at the address the
+registry gives before the first tick (:meth:`RemoteLeaves.connect`) or on first use. Every socket operation is bounded by ``timeout_s`` [s], so a
 server that is down or too slow costs the tree at most about ``timeout_s`` per call and
 makes the leaf FAILURE for that tick, with a :class:`~carve.skills.faults.SkillFault`.
 
@@ -16,7 +16,7 @@ ticked with ``request_tick`` (its timings have no server timestamps).
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import Any, Sequence
 
 from thriftpy2.thrift import TApplicationException
 from thriftpy2.transport import TTransportException
@@ -87,11 +87,32 @@ class RemoteLeaves(SkillLeaves):
 
     # -- transport ----------------------------------------------------------------------
 
-    def _request(self, server: str, method: str, *args: Any) -> Any:
+    def connect(self, servers: Sequence[str]) -> dict[str, str]:
+        """Opens the connection to each of ``servers`` that has none; the ones that failed, with why.
+
+        A failure here does not hold the server back (no ``retry_s`` wait): its first
+        call tries again, and the fault is that call's, at its tick.
+        """
+        failed: dict[str, str] = {}
+        for server in servers:
+            link = self._link(server)
+            if link.connection is None:
+                try:
+                    self._connect(link)
+                except CallFailed as failure:
+                    failed[server] = failure.message
+                    link.retry_at = 0.0
+        return failed
+
+    def _link(self, server: str) -> _Link:
         link = self._links.get(server)
         if link is None:
             service = thrift.BlackBoardWrapper if server == self.blackboard else thrift.BT_request
             link = self._links[server] = _Link(server, service)
+        return link
+
+    def _request(self, server: str, method: str, *args: Any) -> Any:
+        link = self._link(server)
         connection = link.connection or self._connect(link)
         try:
             return getattr(connection.client, method)(*args)

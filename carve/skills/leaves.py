@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import time
 from collections import deque
-from typing import Any
+from typing import Any, Sequence
 
 from carve.errors import CarveError
 from carve.model.ir import PortKind, Tree
@@ -92,6 +92,12 @@ class SkillLeaves:
         """(ReturnStatus code, server received_ns, server answered_ns) of one tick."""
         reply = self._request(server, "request_tick_timed", action, params)
         return reply.status, reply.received_ns, reply.answered_ns
+
+    def connect(self, servers: Sequence[str]) -> dict[str, str]:
+        """Before the first tick: opens what calling ``servers`` needs, so that the first
+        tick does not pay for it. What could not be opened, by server name, with the
+        reason; those servers are tried again when first called. Nothing to open here."""
+        return {}
 
     def names(self) -> tuple[str, ...]:
         """The server names this side knows."""

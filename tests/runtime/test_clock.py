@@ -50,3 +50,14 @@ def test_a_tick_that_overran_several_periods_skips_them_and_the_next_ticks_keep_
     assert clock.wait_for_tick(2, 10) == 0  # due at 40 ms, not at 20 ms: no burst of late ticks
     assert fake.slept == [0.004] and clock.now_ms() == 40
     assert clock.wait_for_tick(3, 10) == 0 and clock.now_ms() == 50
+
+
+def test_the_run_time_starts_at_the_first_tick_so_what_comes_before_it_does_not_make_it_late() -> None:
+    fake = FakeTime()
+    clock = WallClock(fake.monotonic, fake.sleep)
+    fake.now_s += 0.250  # the executor connects to its skills, 25 periods
+    assert clock.now_ms() == 0
+    assert clock.wait_for_tick(0, 10) == 0 and clock.now_ms() == 0
+    fake.now_s += 0.004
+    assert clock.wait_for_tick(1, 10) == 0
+    assert fake.slept == [0.006] and clock.now_ms() == 10

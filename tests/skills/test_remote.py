@@ -172,6 +172,35 @@ def test_a_seed_interface_server_is_ticked_with_request_tick_and_a_bad_status_is
     assert len(timings) == 4 and all(t.received_ns is None and t.server_s is None for t in timings)
 
 
+class CountingRegistry(FileRegistry):
+    """Counts name lookups: the client looks a name up once per connection it opens."""
+
+    lookups = 0
+
+    def resolve(self, name: str) -> Address:
+        self.lookups += 1
+        return super().resolve(name)
+
+
+def test_connect_opens_the_connections_before_the_first_tick_and_the_ticks_reuse_them(
+        registry: FileRegistry) -> None:
+    counting = CountingRegistry(registry.path)
+    with RemoteLeaves(counting, timeout_s=0.5) as remote:
+        assert remote.connect(["/go", "/blackboard"]) == {}
+        assert counting.lookups == 2 and remote.address("/go") == str(registry.resolve("/go"))
+        assert run(tree('<GoTo serverPort="/go" target="kitchen"/>'), remote, 1) == ["1 SUCCESS GoTo:S"]
+        assert counting.lookups == 2 and remote.take_faults() == []
+
+
+def test_a_server_unreachable_at_connect_is_reported_and_tried_again_at_its_first_tick() -> None:
+    address = Address("127.0.0.1", free_port())
+    leaves = RemoteLeaves(StaticRegistry({"/ghost": address}), blackboard=None, retry_s=60.0)
+    assert leaves.connect(["/ghost"]) == {"/ghost": f"cannot connect to {address}: Connection refused"}
+    assert run(tree('<Haunt serverPort="/ghost"/>'), leaves, 1) == ["1 FAILURE Haunt:F"]
+    (fault,) = leaves.take_faults()
+    assert fault.kind is FaultKind.UNREACHABLE  # called, not held back for retry_s
+
+
 def test_a_registry_naming_a_port_nobody_serves_fails_the_leaf_as_unreachable() -> None:
     address = Address("127.0.0.1", free_port())
     leaves = RemoteLeaves(StaticRegistry({"/ghost": address}), blackboard=None)
