@@ -16,9 +16,11 @@ properties, fetched once per target and root tick. Printed:
 - the Thrift round trips per root tick;
 - the same leaf calls made with bare thriftpy2 (``request_tick`` on thriftpy2's own
   server, a handler answering BT_RUNNING), in rounds back to back and in rounds paced
-  at the executor's period (as an executor calls them: an idle pause between two rounds
-  makes each round slower), and carve's overhead as the ratio of the medians, against
-  each (goal < 2x);
+  at the executor's period on the executor's clock, as many rounds as the executor
+  ticks, half before its run and half after (as an executor calls them: an idle pause
+  between two rounds makes each round slower), with the periods the paced rounds missed:
+  what this machine allows a loop that does nothing but the calls; and carve's overhead
+  as the ratio of the medians, against each (goal < 2x);
 - the CPU time per root tick [ms], of this process and of the server processes, for
   carve and for the paced bare rounds: what the ticks cost whatever else the machine
   runs (the times above include waiting for a CPU).
@@ -65,6 +67,19 @@ class _BareHandler:
         return BT_RUNNING
 
 
+class _BareBoard:
+    def __init__(self, targets: int) -> None:
+        self.properties = target_properties(targets)
+
+    def getData(self, target: str) -> dict[str, str]:
+        return self.properties.get(target, {})
+
+
+def target_properties(targets: int) -> dict[str, dict[str, str]]:
+    """The blackboard of ``targets`` targets ``t0``, ``t1``...: what each tick of their leaves sends."""
+    return {f"t{i}": {"found": "false", "pose": "1.0 2.0 0.0"} for i in range(targets)}
+
+
 def _free_port() -> int:
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))
@@ -78,14 +93,17 @@ def _carve_server(port: int, ready: Queue[int]) -> None:
 
 
 def _blackboard_server(port: int, ready: Queue[int], targets: int) -> None:
-    board = BlackboardServer({f"t{i}": {"found": "false", "pose": "1.0 2.0 0.0"} for i in range(targets)})
+    board = BlackboardServer(target_properties(targets))
     server = ThriftServer(thrift.BlackBoardWrapper, board, port=port)
     ready.put(port)
     server.serve_forever()
 
 
-def _bare_server(port: int, ready: Queue[int]) -> None:
-    server = make_server(thrift.BT_request, _BareHandler(), "127.0.0.1", port, client_timeout=0)
+def _bare_server(port: int, ready: Queue[int], targets: int = 0) -> None:
+    """thriftpy2's own server: a tick server, or (``targets`` > 0) a blackboard of that many targets."""
+    service, handler = (thrift.BlackBoardWrapper, _BareBoard(targets)) if targets else \
+        (thrift.BT_request, _BareHandler())
+    server = make_server(service, handler, "127.0.0.1", port, client_timeout=0)
     ready.put(port)
     server.serve()
 
@@ -173,25 +191,39 @@ class CpuMeter:
         self.servers_s += _cpu_s(self.servers) - self._start[1]
 
 
-def bare_rounds(ports: list[int], leaves: int, rounds: int, period_ms: int = 0) -> list[float]:
+def bare_rounds(ports: list[int], leaves: int, rounds: int, period_ms: int = 0, board_port: int = 0,
+                targets: int = 0) -> tuple[list[float], int]:
     """[s] per round of ``leaves`` bare thriftpy2 request_tick calls, back to back; the rounds
-    back to back too, or (``period_ms`` > 0) each starting a period [ms] after the previous one."""
+    back to back too, or (``period_ms`` > 0) paced every period [ms] on the executor's wall
+    clock, which skips the periods a late round missed. Also: how many periods it skipped.
+
+    With ``targets``, the calls are the ones carve's leaves make: each round fetches every
+    target's properties once (``getData`` from the blackboard at ``board_port``) and each
+    tick sends its target's."""
     clients = [make_client(thrift.BT_request, "127.0.0.1", port, timeout=2000) for port in ports]
-    actions = [thrift.ActionID("", "", i + 1) for i in range(leaves)]
-    params = {"_node_id": "Work"}
+    board = make_client(thrift.BlackBoardWrapper, "127.0.0.1", board_port, timeout=2000) if targets else None
+    names = [f"t{i % targets}" if targets else "" for i in range(leaves)]
+    actions = [thrift.ActionID(name, "", i + 1) for i, name in enumerate(names)]
     times = []
-    begin = time.monotonic()
+    clock = WallClock()
+    missed = 0
     for round_ in range(rounds):
-        wait_s = begin + round_ * period_ms / 1000 - time.monotonic()
-        if period_ms and wait_s > 0:
-            time.sleep(wait_s)
+        if period_ms:
+            missed += clock.wait_for_tick(round_, period_ms)
         start = time.perf_counter()
+        fetched: dict[str, dict[str, str]] = {}
         for i, action in enumerate(actions):
+            params = {"_node_id": "Work"}
+            if board is not None:
+                properties = fetched.get(names[i])
+                if properties is None:
+                    properties = fetched[names[i]] = board.getData(names[i])
+                params = {**properties, **params}
             clients[i % len(clients)].request_tick(action, params)
         times.append(time.perf_counter() - start)
-    for client in clients:
+    for client in [*clients, *([board] if board is not None else [])]:
         client.close()
-    return times
+    return times, missed
 
 
 def main() -> None:
@@ -200,7 +232,9 @@ def main() -> None:
     parser.add_argument("--leaves", type=int, default=50, help="remote leaves in the tree (default 50)")
     parser.add_argument("--servers", type=int, default=5, help="tick-server processes (default 5)")
     parser.add_argument("--period-ms", type=int, default=10, help="the executor's period [ms] (default 10: 100 Hz)")
-    parser.add_argument("--bare-rounds", type=int, default=1000, help="rounds of bare calls measured (default 1000)")
+    parser.add_argument("--bare-rounds", type=int, default=1000,
+                        help="rounds of bare calls measured back to back (default 1000; the paced ones run as many "
+                             "rounds as the executor ticks)")
     parser.add_argument("--targets", type=int, default=0,
                         help="blackboard targets the leaves name (default 0: no target, no blackboard)")
     parser.add_argument("--no-monitors", action="store_true", help="run the executor without the runtime monitors")
@@ -213,12 +247,15 @@ def main() -> None:
     ready: Queue[int] = context.Queue()
     carve_ports = [_free_port() for _ in range(args.servers)]
     bare_ports = [_free_port() for _ in range(args.servers)]
-    processes = [context.Process(target=_carve_server, args=(port, ready), daemon=True) for port in carve_ports]
-    processes += [context.Process(target=_bare_server, args=(port, ready), daemon=True) for port in bare_ports]
-    board_port = _free_port()
+    board_port, bare_board_port = _free_port(), _free_port()
+    carve_side = [context.Process(target=_carve_server, args=(port, ready), daemon=True) for port in carve_ports]
+    bare_side = [context.Process(target=_bare_server, args=(port, ready), daemon=True) for port in bare_ports]
     if args.targets:
-        processes.append(context.Process(target=_blackboard_server, args=(board_port, ready, args.targets),
+        carve_side.append(context.Process(target=_blackboard_server, args=(board_port, ready, args.targets),
+                                          daemon=True))
+        bare_side.append(context.Process(target=_bare_server, args=(bare_board_port, ready, args.targets),
                                          daemon=True))
+    processes = carve_side + bare_side
     for process in processes:
         process.start()
     for _ in processes:
@@ -242,12 +279,13 @@ def main() -> None:
         timed = Timed(monitor)
         ticks = int(args.seconds * 1000 / args.period_ms)
         half = args.bare_rounds // 2
-        pids = [process.pid for process in processes if process.pid is not None]
-        carve_cpu, bare_cpu = CpuMeter(pids[:args.servers] + pids[2 * args.servers:]), \
-            CpuMeter(pids[args.servers:2 * args.servers])
-        bare_before = bare_rounds(bare_ports, args.leaves, half)
+        carve_cpu = CpuMeter([process.pid for process in carve_side if process.pid is not None])
+        bare_cpu = CpuMeter([process.pid for process in bare_side if process.pid is not None])
+        same_calls = dict(board_port=bare_board_port, targets=args.targets)
+        bare_before, _ = bare_rounds(bare_ports, args.leaves, half, **same_calls)
         with bare_cpu:
-            paced_before = bare_rounds(bare_ports, args.leaves, half, args.period_ms)
+            paced_before, paced_missed = bare_rounds(bare_ports, args.leaves, ticks // 2, args.period_ms,
+                                                     **same_calls)
         if monitor is not None:
             monitor.start()
         unreachable = leaves.connect(sorted(addresses))
@@ -256,9 +294,11 @@ def main() -> None:
                             observers=[timed], max_ticks=ticks)
         with carve_cpu:
             summary = executor.run()
-        bare_after = bare_rounds(bare_ports, args.leaves, args.bare_rounds - half)
+        bare_after, _ = bare_rounds(bare_ports, args.leaves, args.bare_rounds - half, **same_calls)
         with bare_cpu:
-            paced_after = bare_rounds(bare_ports, args.leaves, args.bare_rounds - half, args.period_ms)
+            paced_after, missed_after = bare_rounds(bare_ports, args.leaves, ticks - ticks // 2, args.period_ms,
+                                                    **same_calls)
+        paced_missed += missed_after
         faults = len(leaves.faults)
         violated = [v.name for v in monitor.board.violated()] if monitor is not None else []
     finally:
@@ -283,9 +323,12 @@ def main() -> None:
     print(f"  root tick: median {root_median:.2f} ms, p99 {root_p99:.2f} ms; monitors: median {monitor_median:.2f} ms, "
           f"p99 {monitor_p99:.2f} ms; Thrift round trips per root tick: {leaves.calls / max(1, summary.ticks):.1f}"
           + (f" ({args.leaves} ticks, {args.targets} blackboard targets)" if args.targets else ""))
-    print(f"bare thriftpy2, {args.leaves} request_tick calls back to back: median {bare_median:.2f} ms, "
+    calls = f"{args.leaves} request_tick calls" + (f" and {args.targets} getData" if args.targets else "")
+    print(f"bare thriftpy2, {calls} back to back: median {bare_median:.2f} ms, "
           f"p99 {bare_p99:.2f} ms; in rounds paced every {args.period_ms} ms: median {paced_median:.2f} ms, "
           f"p99 {paced_p99:.2f} ms")
+    print(f"bare thriftpy2 paced on the same clock for {len(paced_before) + len(paced_after)} rounds (half before "
+          f"carve's run, half after): missed periods: {paced_missed}")
     for against, bare in (("back-to-back", bare_median), ("paced", paced_median)):
         ratio = median / bare
         print(f"carve's overhead: {ratio:.2f}x the {against} bare calls (goal < 2x: {'met' if ratio < 2 else 'NOT met'})")
