@@ -42,6 +42,8 @@ from typing import Any
 
 from thriftpy2.rpc import make_client, make_server
 
+from pinning import add_cpus_argument, pin, pinned_to  # benchmarks/pinning.py: a script's directory is on its path
+
 from carve.model.xml_loader import load_tree_string
 from carve.runtime.clock import WallClock
 from carve.runtime.executor import Executor, TickObserver, TickRecord
@@ -238,9 +240,7 @@ def main() -> None:
     parser.add_argument("--targets", type=int, default=0,
                         help="blackboard targets the leaves name (default 0: no target, no blackboard)")
     parser.add_argument("--no-monitors", action="store_true", help="run the executor without the runtime monitors")
-    parser.add_argument("--cpus", type=lambda text: {int(c) for c in text.split(",")}, default=None,
-                        help="pin this process and every server process to these CPUs, e.g. 0 (as taskset -c 0 "
-                             "would; default: no pinning)")
+    add_cpus_argument(parser)
     args = parser.parse_args()
 
     context = multiprocessing.get_context("spawn")
@@ -260,9 +260,7 @@ def main() -> None:
         process.start()
     for _ in processes:
         ready.get(timeout=30)
-    if args.cpus is not None:
-        for pid in [0, *(process.pid for process in processes if process.pid is not None)]:
-            os.sched_setaffinity(pid, args.cpus)
+    pin((process.pid for process in processes), args.cpus)
     time.sleep(0.3)  # thriftpy2's server listens just after it reports
     try:
         tree = load_tree_string(tree_xml(args.leaves, args.servers, args.targets), "bench.xml")
@@ -313,7 +311,7 @@ def main() -> None:
     what = "root tick + monitors" if monitor is not None else "root tick, no monitors"
     print(f"{args.leaves} remote leaves on {args.servers} server processes (127.0.0.1), every {args.period_ms} ms "
           f"({1000 / args.period_ms:.0f} Hz) for {args.seconds:g} s; load average {os.getloadavg()[0]:.1f} on "
-          f"{os.cpu_count()} CPUs" + (f", every process pinned to CPU {sorted(args.cpus)}" if args.cpus else ""))
+          f"{os.cpu_count()} CPUs{pinned_to(args.cpus)}")
     episodes = (f" in {len(timed.episodes)} episodes (the longest {max(timed.episodes)} ticks)"
                 if timed.episodes else "")
     print(f"executor: {summary.ticks} ticks in {summary.wall_s:.1f} s, missed periods: {timed.missed}{episodes}, "

@@ -11,9 +11,12 @@ times every call, the four measurements interleaved in rounds. Measured in one r
 - carve with the target's blackboard properties fetched first (two round trips).
 
 thriftpy2 answers a round trip in about 20 us on this kind of machine; the goal is
-carve's tick under 2x the bare call.
+carve's tick under 2x the bare call, shown against both: the same request_tick (the
+peer that sends what carve sends) and the smallest call there is (ping). Unpinned, a call whose server the scheduler put on
+another CPU can take four times as long on a virtual machine: ``--cpus 0`` pins every
+process to one CPU (see ``pinning.py``).
 
-    python benchmarks/skills_roundtrip.py [--calls N]
+    python benchmarks/skills_roundtrip.py [--calls N] [--cpus 0]
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ from multiprocessing.queues import Queue
 from typing import Any, Callable
 
 import thriftpy2
+from pinning import add_cpus_argument, pin, pinned_to  # benchmarks/pinning.py: a script's directory is on its path
 from thriftpy2.rpc import make_client, make_server
 
 from carve.model.ir import Node
@@ -136,6 +140,7 @@ def _summary(samples: list[float]) -> tuple[float, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--calls", type=int, default=20_000, help="timed calls per measurement (default 20000)")
+    add_cpus_argument(parser)
     args = parser.parse_args()
 
     context = multiprocessing.get_context("spawn")
@@ -150,6 +155,7 @@ def main() -> None:
         processes.append(process)
     for _ in processes:
         ready.get(timeout=20)
+    pin((process.pid for process in processes), args.cpus)
     time.sleep(0.2)  # thriftpy2's server listens just after it reports
 
     try:
@@ -180,15 +186,16 @@ def main() -> None:
     rows = list(samples.items())
     base_median, base_p99 = _summary(rows[0][1][0])
     print(f"{args.calls} calls each (interleaved), servers in separate processes on 127.0.0.1, "
-          f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
+          f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs{pinned_to(args.cpus)}")
     print(f"{'':48} {'median':>9} {'p99':>9}  {'client CPU':>10}   x bare ping (median, p99)")
     for label, (times, cpu_us) in rows:
         median, p99 = _summary(times)
         print(f"{label:48} {median:7.1f}us {p99:7.1f}us  {cpu_us:8.1f}us   "
               f"{median / base_median:4.2f}x {p99 / base_p99:5.2f}x")
     carve_median, _ = _summary(rows[2][1][0])
-    verdict = "met" if carve_median / base_median < 2.0 else "NOT met"
-    print(f"carve tick / bare thriftpy2 call: {carve_median / base_median:.2f}x (goal < 2x: {verdict})")
+    for peer, (times, _cpu) in rows[1::-1]:
+        ratio = carve_median / _summary(times)[0]
+        print(f"carve tick / {peer}: {ratio:.2f}x (goal < 2x: {'met' if ratio < 2.0 else 'NOT met'})")
 
 if __name__ == "__main__":
     main()
