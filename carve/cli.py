@@ -131,7 +131,8 @@ def _run(args: argparse.Namespace) -> int:
 
     return run_command(RunOptions(
         args.tree, properties=args.properties, no_properties=args.no_properties, blackboard=args.blackboard,
-        skills=args.skills, skills_config=args.skills_config, realtime=args.realtime, period_ms=args.period_ms,
+        skills=args.skills, skills_config=args.skills_config, script=args.script, realtime=args.realtime,
+        period_ms=args.period_ms,
         exactly=args.exactly, max_ticks=args.max_ticks or None, trace_out=args.trace_out,
         on_violation=args.on_violation, tick_bound_ms=args.tick_bound_ms, halt_bound_ms=args.halt_bound_ms,
         timeout_s=args.timeout, quiet=args.quiet, robot=args.robot, scene=args.scene, fault=args.fault,
@@ -198,8 +199,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--properties", help="properties YAML file (default: properties/<tree stem>.yaml if it exists)")
     run.add_argument("--no-properties", action="store_true", help="monitor no contracts nor properties")
     run.add_argument("--blackboard", help="blackboard .ini (default: the skills configuration's, else <tree>.ini)")
-    run.add_argument("--skills", default="local", choices=("local", "remote"),
-                     help="skills in this process (default) or as Thrift servers, one process each")
+    run.add_argument("--skills", default="local", choices=("local", "remote", "scripted"),
+                     help="skills in this process (default), as Thrift servers, one process each, or the "
+                          "answers of a leaf script (no skills, no robot)")
+    run.add_argument("--script", help="the leaf script of --skills scripted (default: <tree>.script next to the "
+                                      "tree; see carve/runtime/scripted.py)")
     run.add_argument("--skills-config", help="carve skills serve configuration (default: <tree>.skills.yaml next to "
                                               "the tree, else the seed skills)")
     run.add_argument("--realtime", action="store_true", help="tick on the wall clock instead of simulated time")

@@ -22,7 +22,7 @@ import pytest
 from carve.runtime.executor import TickRecord
 from carve.runtime.machine import LeafEvent
 from carve.runtime.run import Run, RunOptions, RunResult
-from carve.runtime.trace import read_jsonl, render_text
+from carve.runtime.trace import format_step, read_jsonl, render_text
 from carve.skills.registry import StaticRegistry
 from carve.skills.transport import Address
 from tests.skills.helpers import free_port
@@ -192,6 +192,64 @@ def test_a_blocked_path_fails_the_drive_as_its_contract_says_and_help_is_asked(t
     assert result.exit_code == 0 and not result.violations, out
     assert "   4 RUNNING go_kitchen:F ask_help:R" in out and "   5 SUCCESS ask_help:S" in out
     assert "pending   mission_can_succeed (not reached yet when the run ended)" in out
+
+
+# --- scripted leaves --------------------------------------------------------------------------------
+
+SCRIPT = "trees/fetch_bottle.script"
+
+
+def test_scripted_leaves_run_the_tree_to_the_leaf_events_carve_tick_prints(tmp_path: Path) -> None:
+    trace = tmp_path / "scripted.jsonl"
+    code, out, err = carve("run", TREE, "--skills", "scripted", "--trace-out", str(trace))
+    assert code == 0, out + err
+    assert f"(scripted leaves {SCRIPT}, properties properties/fetch_bottle.yaml)" in out
+    _, ticked, _ = carve("tick", TREE, "--script", SCRIPT, "--ticks", "6")
+    steps = read_jsonl(trace).steps
+    assert [format_step(step) for step in steps[1:]] == ticked.splitlines()
+    assert ticked.splitlines()[-1] == "6 SUCCESS grasp_left:S"
+
+
+def test_monitors_that_read_the_world_of_a_scripted_run_are_pending_with_the_reason(tmp_path: Path) -> None:
+    result, out = run(tmp_path, skills="scripted")
+    assert result.exit_code == 0 and not result.violations, out
+    assert "note: no observer reports robot_at, path_blocked, bottle_visible" in out
+    assert ("pending   gripper_and_flag_agree since tick 0: cannot be decided: cannot evaluate 'bottle_held == "
+            "(holding != nothing)': bottle_held is not observed in this run (no observer reports it)") in out
+    assert ("pending   contract:mark_found since tick 2: mark_found could not be checked at tick 2: the effect on "
+            "bottle_found cannot be seen: bottle_found is not observed in this run") in out
+    for decided in ("base_still_while_grasping", "grasp_ends_soon", "ends_within_46_ticks", "resource_exclusion",
+                    "contract:ask_help"):
+        assert f"satisfied {decided}\n" in out
+
+
+def test_a_scripted_grasp_that_runs_too_long_breaks_its_bounds_with_no_world_needed(tmp_path: Path) -> None:
+    script = tmp_path / "slow.script"
+    script.write_text((ROOT / SCRIPT).read_text().replace("grasp_right: R, F", "grasp_right: R*20, F"))
+    result, out = run(tmp_path, skills="scripted", script=str(script))
+    assert result.exit_code == 1
+    assert violation(result, "grasp_ends_soon")[0] == 18  # started at tick 4, still running 14 ticks later
+    tick, detail = violation(result, "contract:grasp_right")
+    assert (tick, detail) == (18, "grasp_right answered RUNNING 15 times in a row; its contract allows at most 14")
+
+
+def test_a_scripted_run_takes_leaf_results_only_and_names_the_directive_it_cannot_follow(tmp_path: Path) -> None:
+    script = tmp_path / "directed.script"
+    script.write_text("find_bottle: R, S\n  @halt 3\n")
+    code, _, err = carve("run", TREE, "--skills", "scripted", "--script", str(script))
+    assert code == 2
+    assert err.startswith(f"{script}:2:3: error: carve run takes leaf results only: @set and @halt are directives "
+                          "of carve tick"), err
+    assert "    @halt 3" in err
+
+
+def test_scripted_run_options_that_do_not_fit_are_bad_input(tmp_path: Path) -> None:
+    code, _, err = carve("run", TREE, "--script", SCRIPT)
+    assert code == 2 and "--script gives the answers of scripted leaves" in err and "--skills scripted" in err
+    code, _, err = carve("run", TREE, "--skills", "scripted", "--script", str(tmp_path / "none.script"))
+    assert code == 2 and f"no leaf script for {TREE}" in err
+    code, _, err = run_carve("run", TREE, "--skills", "scripted", "--fault", "grasp_slip")
+    assert code == 2 and "--fault needs the MuJoCo robot, driven by skills" in err and "--skills scripted" in err
 
 
 # --- a skill that lies, and --on-violation ---------------------------------------------------------

@@ -12,7 +12,10 @@ On embedded defaults nothing is started by hand: ``carve run trees/fetch_bottle.
    MuJoCo kitchen of ``sim/kitchen.xml`` or ``--scene``, :mod:`carve.sim`; ``--robot
    kinematic``: the kinematic robot, no physics) and starts the skills on it: in-process
    (``--skills local``, the default) or one process per server over Thrift (``--skills
-   remote``; the robot stays here, behind a robot service);
+   remote``; the robot stays here, behind a robot service). ``--skills scripted`` takes
+   the leaves' answers from a leaf script instead (``--script``, default ``<tree>.script``
+   next to the tree; :mod:`carve.runtime.scripted`): no skills, no robot and no world to
+   observe, the same trace and the monitors of what the nodes did;
 3. ticks the tree every ``--period-ms`` [ms] on simulated time in lock-step with the
    robot (``--realtime``: on the wall clock), with every runtime monitor
    (:mod:`carve.runtime.monitoring`) after every tick;
@@ -47,7 +50,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Callable, Sequence
 
-from carve.errors import CarveError
+from carve.errors import CarveError, SourceLocation
 from carve.model.contracts import BoundModel
 from carve.model.ir import Tree
 from carve.model.properties import Property
@@ -60,9 +63,11 @@ from carve.runtime.monitoring.propagation import tree_servers
 from carve.runtime.monitoring.run_monitor import MonitorSettings, RunMonitor
 from carve.runtime.monitoring.verdicts import PENDING, VIOLATED, Violation
 from carve.runtime.monitoring.world import WorldObserver
-from carve.runtime.skill_setup import LocalSkills, RemoteSkills, blackboard_spec, uses_robot, with_blackboard
+from carve.runtime.skill_setup import (LocalSkills, RemoteSkills, ScriptedSkills, blackboard_spec, uses_robot,
+                                      with_blackboard)
 from carve.runtime.trace import Trace, TraceStep, TraceWriter, format_step
 from carve.skills.blackboard import load_ini
+from carve.skills.leaves import SkillLeaves
 from carve.skills.serve import ServeConfig, load_config
 
 if TYPE_CHECKING:
@@ -70,6 +75,7 @@ if TYPE_CHECKING:
     from carve.sim.robot import MujocoRobot
 
 POLICIES = ("log", "halt", "fail")
+SKILLS = ("local", "remote", "scripted")
 ROBOTS = ("mujoco", "kinematic")
 DEFAULT_MAX_TICKS = 1000
 
@@ -82,8 +88,9 @@ class RunOptions:
     properties: str | None = None
     no_properties: bool = False
     blackboard: str | None = None
-    skills: str = "local"
+    skills: str = "local"  # or "remote", "scripted"
     skills_config: str | None = None
+    script: str | None = None  # the leaf script of --skills scripted (default <tree>.script)
     realtime: bool = False
     period_ms: int = 100
     exactly: bool = False
@@ -141,8 +148,11 @@ class Run:
     """
 
     def __init__(self, options: RunOptions, out: IO[str] | None = None, err: IO[str] | None = None) -> None:
-        if options.skills not in ("local", "remote"):
-            raise CarveError(f"unknown --skills '{options.skills}'", choices=("local", "remote"))
+        if options.skills not in SKILLS:
+            raise CarveError(f"unknown --skills '{options.skills}'", choices=SKILLS)
+        if options.script is not None and options.skills != "scripted":
+            raise CarveError("--script gives the answers of scripted leaves", expected="--skills scripted",
+                             found=f"--skills {options.skills}")
         if options.on_violation not in POLICIES:
             raise CarveError(f"unknown --on-violation '{options.on_violation}'", choices=POLICIES)
         if options.period_ms <= 0:
@@ -151,12 +161,14 @@ class Run:
             raise CarveError("--max-ticks must be positive (0: no limit)", found=str(options.max_ticks))
         if options.robot not in ROBOTS:
             raise CarveError(f"unknown --robot '{options.robot}'", found=options.robot, choices=ROBOTS)
-        if options.robot != "mujoco":
+        if options.robot != "mujoco" or options.skills == "scripted":
             for flag, value in (("--fault", options.fault), ("--record", options.record), ("--plot", options.plot),
                                 ("--scene", options.scene)):
                 if value is not None:
-                    raise CarveError(f"{flag} needs the MuJoCo robot", expected="--robot mujoco",
-                                     found=f"--robot {options.robot}")
+                    raise CarveError(f"{flag} needs the MuJoCo robot, driven by skills",
+                                     expected="--robot mujoco with --skills local or remote",
+                                     found=f"--skills {options.skills}" if options.skills == "scripted" else
+                                     f"--robot {options.robot}")
         if options.fault is not None:
             from carve.sim.faults import check_fault
 
@@ -173,7 +185,7 @@ class Run:
         self.err = err or sys.stderr
         self.observers: list[TickObserver] = []
         self.setup: Callable[[Run], None] | None = None
-        self.skills: LocalSkills | RemoteSkills | None = None
+        self.skills: LocalSkills | RemoteSkills | ScriptedSkills | None = None
         self.executor: Executor | None = None
         self.monitor: RunMonitor | None = None
         self._failed = ""
@@ -196,6 +208,15 @@ class Run:
         if properties is not None:
             self.bound, props = load_for_tree(properties, self.tree)
             self.property_list = props.properties
+        self.trace_path = options.trace_out or f"{Path(options.tree).stem}.run.jsonl"
+        self.robot: KinematicRobot | MujocoRobot | None = None
+        self.contents: dict[str, dict[str, str]] = {}
+        if options.skills == "scripted":
+            self.script_path = Path(options.script) if options.script else Path(options.tree).with_suffix(".script")
+            if not self.script_path.is_file():
+                raise CarveError(f"no leaf script for {options.tree}", SourceLocation(str(self.script_path)),
+                                 expected=f"--script FILE, or {self.script_path}")
+            return
         config: ServeConfig = load_config(config_path)
         spec = blackboard_spec(config)
         if board is None and spec is not None and "ini" in spec.args:
@@ -205,7 +226,6 @@ class Run:
         self.blackboard_path = board
         self.config = with_blackboard(config, board.resolve() if board is not None else None)
         self.contents = load_ini(board) if board is not None else {}
-        self.robot: KinematicRobot | MujocoRobot | None = None
         if uses_robot(self.config):
             if board is None:
                 raise CarveError(f"no blackboard file for {options.tree}: the robot's world (places, "
@@ -218,12 +238,14 @@ class Run:
                 from carve.sim.robot import MujocoRobot
 
                 self.robot = MujocoRobot(world, Path(options.scene) if options.scene else None, options.fault)
-        self.trace_path = options.trace_out or f"{Path(options.tree).stem}.run.jsonl"
 
     # -- skills -------------------------------------------------------------------------------
 
     def __enter__(self) -> Run:
         options = self.options
+        if options.skills == "scripted":
+            self.skills = ScriptedSkills(self.script_path)
+            return self
         if options.skills == "local":
             self.skills = LocalSkills(self.config, self.robot)
         else:
@@ -264,19 +286,20 @@ class Run:
         settings = MonitorSettings(options.period_ms, mode, options.realtime, tick_bound_ms / 1000,
                                    options.halt_bound_ms / 1000)
         leaves = self.skills.leaves
+        skill_leaves = leaves if isinstance(leaves, SkillLeaves) else None  # their timings and faults
         recording = RecordingLeaves(leaves)
         writer = TraceWriter(self.trace_path)
         writer.header(Trace(self.tree.files[0] if self.tree.files else options.tree, self.tree.main_tree_id,
                             mode.value, options.period_ms,
                             properties=str(self.properties_path) if self.properties_path else None))
-        servers = tree_servers(self.tree, leaves.blackboard)
+        servers = tree_servers(self.tree, skill_leaves.blackboard) if skill_leaves is not None else []
 
         def on_step(step: TraceStep) -> None:
             writer.step(step)
             if not options.quiet:
                 print(_tick_line(step), file=self.out, flush=True)
 
-        self.monitor = monitor = RunMonitor(self.tree, self.bound, self.property_list, recording, leaves,
+        self.monitor = monitor = RunMonitor(self.tree, self.bound, self.property_list, recording, skill_leaves,
                                             self._observer(), settings, servers=servers, on_step=on_step,
                                             on_violation=self._on_violation)
         clock: Clock = WallClock() if options.realtime else SimulatedClock()
@@ -298,7 +321,7 @@ class Run:
             if unobserved:
                 print(f"note: no observer reports {', '.join(unobserved)}: the monitors cannot read "
                       f"{'it' if len(unobserved) == 1 else 'them'}", file=self.err)
-            for server, why in leaves.connect(servers).items():
+            for server, why in (skill_leaves.connect(servers) if skill_leaves is not None else {}).items():
                 print(f"note: the skill server {server} cannot be reached yet ({why}): its leaves fail "
                       f"until it answers", file=self.err)
             summary = self.executor.run()
@@ -364,7 +387,8 @@ class Run:
               f"{summary.missed_periods} missed periods", file=out)
         print(f"monitors: {counts['satisfied']} satisfied, {counts[VIOLATED]} violated, {counts[PENDING]} pending",
               file=out)
-        liveness = {p.name for p in self.monitor.properties.liveness()} if self.monitor.properties else set()
+        properties = self.monitor.properties
+        liveness = {p.name for p in properties.liveness()} - set(properties.undecided()) if properties else set()
         for verdict in verdicts:
             detail = ""
             if verdict.state == VIOLATED:
@@ -380,7 +404,8 @@ class Run:
             print("tick propagation (sent -> answered):", file=out)
             for s in stats:
                 print(f"  {s.summary()}", file=out)
-        where = f" ({self.options.skills} skills, {self.options.robot} robot"
+        where = f" (scripted leaves {self.script_path}" if self.options.skills == "scripted" else \
+            f" ({self.options.skills} skills, {self.options.robot} robot"
         where += f", fault {self.options.fault}" if self.options.fault else ""
         where += f", properties {self.properties_path})" if self.properties_path else ", no properties)"
         print(f"trace: {result.trace_path}{where}", file=out)

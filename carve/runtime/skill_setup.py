@@ -1,7 +1,9 @@
-"""Starting a run's skills: in this process (``--skills local``) or as servers (``--skills remote``).
+"""Starting a run's skills: in this process (``--skills local``), as servers (``--skills
+remote``), or as the leaves of a leaf script (``--skills scripted``).
 
-Both read the same ``carve skills serve`` configuration (:mod:`carve.skills.serve`), so
-a tree meets the same skill classes either way. Server arguments that are the text
+The first two read the same ``carve skills serve`` configuration (:mod:`carve.skills.serve`), so
+a tree meets the same skill classes either way; scripted leaves answer what a leaf
+script says (:mod:`carve.runtime.scripted`), with no servers and no robot. Server arguments that are the text
 ``"${robot}"`` get the run's robot: the robot object in-process, the ``host:port`` of a
 robot service (:func:`carve.skills.seed.remote.serve_robot`) that this process runs
 for remote skills. The blackboard server of the configuration is replaced or added
@@ -17,7 +19,8 @@ import sys
 from pathlib import Path
 from typing import Any, Mapping
 
-from carve.errors import CarveError
+from carve.errors import CarveError, SourceLocation
+from carve.runtime.scripted import ScriptedLeaves, load_script
 from carve.skills.blackboard import BlackboardServer
 from carve.skills.client import RemoteLeaves
 from carve.skills.leaves import SkillLeaves
@@ -138,3 +141,29 @@ class RemoteSkills:
         if self.robot_server is not None:
             self.robot_server.close()
             self.robot_server = None
+
+
+class ScriptedSkills:
+    """The leaves of the leaf script at ``path``: what each leaf returns, tick after tick.
+
+    The script's ``@set`` and ``@halt`` directives are ``carve tick``'s: a run's
+    blackboard is written by its leaves and its tree is halted by its executor only.
+    """
+
+    blackboard_name: str | None = None
+
+    def __init__(self, path: Path) -> None:
+        script = load_script(path)
+        if script.sets or script.halts:
+            number, line = next((number, line) for number, line in enumerate(path.read_text().splitlines(), 1)
+                                if line.strip().startswith("@"))
+            raise CarveError("carve run takes leaf results only: @set and @halt are directives of carve tick",
+                             SourceLocation(str(path), number, line.index("@") + 1), found=line.strip(),
+                             source_line=line, expected="'leaf: results' lines (or carve tick for this script)")
+        self.leaves = ScriptedLeaves(script)
+
+    def blackboard(self) -> BlackboardReader | None:
+        return None
+
+    def close(self) -> None:
+        pass

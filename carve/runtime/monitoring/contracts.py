@@ -22,7 +22,9 @@ leaf in a tick, in the order of the tick (the semantics of :mod:`carve.model.con
   the skill acknowledged the halt within ``halt_bound_s`` [s].
 
 A call that got no answer from its skill (a fault: the leaf's FAILURE is the client's,
-not the skill's) is left to the tick-propagation monitor.
+not the skill's) is left to the tick-propagation monitor. A call whose checks read what
+the run does not observe (a world variable no observer reports, as with scripted
+leaves) is not decided: the monitor stays ``pending`` with the first such reason.
 """
 
 from __future__ import annotations
@@ -96,6 +98,7 @@ class ContractMonitors:
         self.halt_bound_s = halt_bound_s
         self.names = monitor_names(tree, sorted(self.contracts))
         self._runs: dict[int, _Run] = {}
+        self.undecided: dict[int, str] = {}  # uid -> why a call of it could not be checked (the first)
         for uid in sorted(self.contracts):
             board.add(self.names[uid])
 
@@ -131,6 +134,8 @@ class ContractMonitors:
                 bound = self.contracts[uid].max_ticks
                 most = f" of at most {bound}" if bound is not None else ""
                 self.board.set(name, PENDING, facts.tick, f"running: {run.count}{most} RUNNING answers")
+            elif uid in self.undecided:
+                self.board.set(name, PENDING, facts.tick, self.undecided[uid])
             else:
                 self.board.set(name, SATISFIED, facts.tick)
         return report
@@ -186,16 +191,13 @@ class _Call:
     def holds_before(self, expr: Expr) -> bool:
         return any(self.m.evaluator.holds(expr, world, self.before_board) for world in self.before)
 
+    def undecided(self, error: EvaluationError) -> None:
+        """A check read what the run does not observe: the monitor cannot decide it."""
+        self.m.undecided.setdefault(self.call.uid, f"{self.node.name} could not be checked at tick "
+                                                   f"{self.facts.tick}: {error.message}")
+
     def check(self) -> list[str]:
         """Runs the checks; returns the world variables the call's outcome (or halt) assigns."""
-        try:
-            return self._check()
-        except EvaluationError as exc:
-            self.violate(f"cannot be checked: {exc.message}")
-            self.report.choices.append(LeafChoice(self.call.uid, self.call.outcome))
-            return []
-
-    def _check(self) -> list[str]:
         call, contract, m = self.call, self.contract, self.m
         uid = call.uid
         if call.outcome == "H":
@@ -204,7 +206,10 @@ class _Call:
         run = m.run_of(uid)
         if call.started:
             run.count, run.start_ms = 0, self.facts.time_ms
-            self._precondition()
+            try:
+                self._precondition()
+            except EvaluationError as exc:
+                self.undecided(exc)
         if self.faulted:  # no answer from the skill: the propagation monitor reports it
             m.end_run(uid)
             self.report.choices.append(LeafChoice(uid, call.outcome))
@@ -216,10 +221,17 @@ class _Call:
             return []
         m.end_run(uid)
         if contract.kind is LeafKind.CONDITION and contract.returns is not None:
-            self._returns(contract)
+            try:
+                self._returns(contract)
+            except EvaluationError as exc:
+                self.undecided(exc)
             self.report.choices.append(LeafChoice(uid, call.outcome))
             return []
-        index, picks = self._outcome(run.count)
+        try:
+            index, picks = self._outcome(run.count)
+        except EvaluationError as exc:
+            self.undecided(exc)
+            index, picks = None, ()
         self.report.choices.append(LeafChoice(uid, call.outcome, index, picks))
         assigned = [a.target for a in _targets(contract, call.outcome)]
         self.report.assigned.update(assigned)
@@ -314,7 +326,7 @@ class _Call:
                 board_key = self.m.evaluator.board_keys.get(target)
                 observed = self.after_board.get(board_key) if board_key is not None else None
             if observed is None:
-                return f"{target} is not observed", ()
+                raise EvaluationError(f"the effect on {target} cannot be seen: {target} is not observed in this run")
             if not any(same_value(observed, option) for option in options):
                 wanted = " or ".join(_show(o) for o in options)
                 return f"{target} is {_show(observed)}, not {wanted} (effect {target} := " \
@@ -328,7 +340,13 @@ class _Call:
         if call.seconds > self.m.halt_bound_s:
             self.violate(f"took {call.seconds * 1000:.0f} ms to acknowledge its halt; the bound is "
                          f"{self.m.halt_bound_s * 1000:.0f} ms")
-        problem, picks = (None, ()) if self.faulted else self._effects(contract.halt_effects)
+        problem: str | None = None
+        picks: tuple[Value, ...] = ()
+        if not self.faulted:
+            try:
+                problem, picks = self._effects(contract.halt_effects)
+            except EvaluationError as exc:
+                self.undecided(exc)
         if problem is not None:
             self.violate(f"was halted, but {problem}")
         self.report.choices.append(LeafChoice(call.uid, "H", None, picks))

@@ -74,6 +74,8 @@ class _Env:
         storage = evaluator.board_keys.get(key)
         if storage is not None:
             return self.board[storage]
+        if key in evaluator.world_names:
+            raise _Unobserved(key)
         if key in evaluator.enum_members:
             return key
         return self.board[evaluator.storage_key(key)]
@@ -83,6 +85,10 @@ class _Env:
 
     def enum_value(self, name: str) -> int | None:
         return self.evaluator.enums.get(name)
+
+
+class _Unobserved(Exception):
+    """A declared world variable that the run's observed world does not have."""
 
 
 def _env(env: ExprEnvironment) -> _Env:
@@ -124,6 +130,7 @@ class Evaluator:
         self.storage_key = storage_key
         variables = bound.world.variables
         self.board_keys = {v.name: storage_key(v.name) for v in variables if v.blackboard}
+        self.world_names = frozenset(v.name for v in variables if not v.blackboard)
         self.enum_members = frozenset(name for v in variables if v.domain.kind is Kind.ENUM for name in v.domain.names)
         self.enums: dict[str, int] = dict(tree.enums) | STATUS_VALUES
         self._compiled: dict[Expr, Compiled] = {}
@@ -161,6 +168,9 @@ class Evaluator:
             return self._compile(expr)(_Env(self, world, board, facts, choices))
         except ScriptError as exc:
             raise EvaluationError(f"cannot evaluate '{to_source(expr)}': {exc.message}") from None
+        except _Unobserved as exc:
+            raise EvaluationError(f"cannot evaluate '{to_source(expr)}': {exc} is not observed in this run "
+                                  "(no observer reports it)") from None
         except KeyError as exc:
             raise EvaluationError(f"cannot evaluate '{to_source(expr)}': {exc} is not observed in this run "
                                   "(no observer reports it and the tree's blackboard does not have it)") from None

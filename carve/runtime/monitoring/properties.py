@@ -6,7 +6,9 @@ exclusion and contract preconditions) read one observed state at a time through 
 :class:`RunView`: the initial state, then the state after each root tick. Safety
 properties can be violated during the run; liveness ones (``eventually``, unbounded
 ``response`` and ``termination``) and ``reachable`` are ``pending`` until achieved, and
-are reported as pending or satisfied when the run ends.
+are reported as pending or satisfied when the run ends. A property that reads what the
+run does not observe (a world variable no observer reports) cannot be decided: it stays
+``pending``, with the reason, and is not stepped again.
 
 This is the only module of the runtime that imports the property monitors.
 """
@@ -21,7 +23,7 @@ from carve.model.contracts import BoundModel
 from carve.model.expr import Expr
 from carve.model.ir import Tree
 from carve.model.properties import Property, PropertyKind
-from carve.runtime.monitoring.expressions import Evaluator, World, formula_text, show_values
+from carve.runtime.monitoring.expressions import EvaluationError, Evaluator, World, formula_text, show_values
 from carve.runtime.monitoring.facts import TickFacts
 from carve.runtime.monitoring.verdicts import PENDING, SATISFIED, Board
 from carve.runtime.state import Value
@@ -77,6 +79,7 @@ class PropertyMonitors:
         self.board = board
         self.monitors: list[Monitor] = [monitor_for(prop) for prop in properties]
         self._memories: list[object] = []
+        self._undecidable: set[int] = set()  # monitors that could not read a state
         for prop in properties:
             board.add(prop.name)
 
@@ -85,13 +88,22 @@ class PropertyMonitors:
         tick = view.facts.tick
         first = not self._memories
         for i, monitor in enumerate(self.monitors):
-            memory = monitor.initial(view) if first else monitor.step(self._memories[i], view)
+            name = monitor.prop.name
+            if i in self._undecidable:
+                continue
+            try:
+                memory = monitor.initial(view) if first else monitor.step(self._memories[i], view)
+            except EvaluationError as exc:
+                self._undecidable.add(i)
+                if first:
+                    self._memories.append(None)
+                self.board.set(name, PENDING, tick, f"cannot be decided: {exc.message}")
+                continue
             if first:
                 self._memories.append(memory)
             else:
                 self._memories[i] = memory
             status = monitor.status(memory)
-            name = monitor.prop.name
             if status is MonitorStatus.VIOLATED:
                 if self.board.verdicts[name].state != "violated":
                     culprits = monitor.culprits(view)
@@ -133,6 +145,10 @@ class PropertyMonitors:
         if prop.within is not None and prop.kind in (PropertyKind.RESPONSE, PropertyKind.TERMINATION):
             text += f" (within {prop.within} tick{'s' if prop.within != 1 else ''})"
         return text + (f" ({shown})" if shown else "")
+
+    def undecided(self) -> list[str]:
+        """The properties that could not read a state of the run (pending for good)."""
+        return [self.monitors[i].prop.name for i in sorted(self._undecidable)]
 
     def liveness(self) -> list[Property]:
         """The properties a finite run can only leave pending (or satisfy)."""

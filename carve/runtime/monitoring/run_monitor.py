@@ -161,7 +161,7 @@ class RunMonitor:
 
     def unobserved(self) -> list[str]:
         """The declared world variables no observer reports (the monitors cannot read them)."""
-        return self.world_monitor.unobserved(self.world) if self.observer is not None else []
+        return self.world_monitor.unobserved(self.world)
 
     def before_tick(self) -> None:
         """The world has moved on (the robot advanced): observe it as the next tick starts."""
