@@ -223,7 +223,6 @@ class Run:
             board = Path(spec.args["ini"])
         if board is None and Path(options.tree).with_suffix(".ini").is_file():
             board = Path(options.tree).with_suffix(".ini")
-        self.blackboard_path = board
         self.config = with_blackboard(config, board.resolve() if board is not None else None)
         self.contents = load_ini(board) if board is not None else {}
         if uses_robot(self.config):

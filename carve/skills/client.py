@@ -1,9 +1,10 @@
 """Skill leaves over the network: each leaf tick is a Thrift call to its tick server.
 
 :class:`RemoteLeaves` keeps one connection per server name, opened at the address the
-registry gives before the first tick (:meth:`RemoteLeaves.connect`) or on first use. Every socket operation is bounded by ``timeout_s`` [s], so a
-server that is down or too slow costs the tree at most about ``timeout_s`` per call and
-makes the leaf FAILURE for that tick, with a :class:`~carve.skills.faults.SkillFault`.
+registry gives before the first tick (:meth:`RemoteLeaves.connect`) or on first use.
+Every socket operation is bounded by ``timeout_s`` [s], so a server that is down or too
+slow costs the tree at most about ``timeout_s`` per call and makes the leaf FAILURE for
+that tick, with a :class:`~carve.skills.faults.SkillFault`.
 
 After a timeout or a transport error the connection is closed (thriftpy2 would read
 the late reply as the answer to the next call) and the server is not called again for
