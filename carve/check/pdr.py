@@ -73,8 +73,6 @@ def pdr(ts: TransitionSystem, *, deadline: Deadline | None = None, target: bool 
             return Outcome(Answer.UNKNOWN, None, 0, f"Spacer found a counterexample that could not be read: {exc}"), None
         if not states:
             return Outcome(Answer.UNKNOWN, None, 0, "Spacer's counterexample has no states"), None
-        last = decode_values(ts, states[-1])
-        del last
         end = _classify(ts, states[-1])
         path = Path(states, [], end, None, "", [decode_values(ts, s) for s in states])
         return Outcome(Answer.SAT, path, len(states) - 1), None

@@ -25,19 +25,19 @@ wake-up passes), then time advances by one period.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Hashable, Iterable, Mapping
+from typing import Iterable
 
 import z3  # type: ignore[import-untyped]
 
-from carve.model.contracts import BoundModel, LeafKind
-from carve.model.ir import Node, Tree
+from carve.model.contracts import BoundModel
+from carve.model.ir import Tree
 from carve.model.properties import Property
-from carve.model.world import Domain, Kind
+from carve.model.world import Kind
 from carve.runtime.machine import TickMode
 from carve.runtime.status import FAILURE, IDLE, RUNNING, SUCCESS
-from carve.translate.exprs import SBool, SNum, SymVal, Translator, Unsupported, from_domain, to_term
+from carve.translate.exprs import SNum, from_domain, to_term
 from carve.translate.semantics import SEQUENCES, TIMERS, Unrolling
-from carve.translate.terms import FALSE, TRUE, Fin, and_, is_false, ite_bool, ite_int, not_, or_
+from carve.translate.terms import FALSE, TRUE, Fin, and_, is_false, ite_int, not_, or_
 from carve.translate.ts import Event, TransitionSystem, Var
 
 DEFAULT_PERIOD_MS = 100
@@ -374,6 +374,3 @@ def translate(tree: Tree, bound: BoundModel, prop: Property | None = None, *, mo
     options = Options(mode=mode, period_ms=period_ms, passes=passes, max_passes=max_passes, observe_all=observe_all)
     return Builder(tree, bound, prop, options, observed).build()
 
-
-def _unused() -> None:
-    del Hashable, Mapping, Node, Domain, LeafKind, SBool, SNum, SymVal, Translator, ite_bool, ite_int, FAILURE

@@ -24,14 +24,14 @@ from dataclasses import dataclass, replace
 import z3  # type: ignore[import-untyped]
 
 from carve.model.contracts import BoundModel, LeafKind
-from carve.model.expr.ast import Call, Compare, Expr, IntLiteral, Name, children
+from carve.model.expr.ast import Call, Expr, Name, children
 from carve.model.ir import Node, Tree
 from carve.model.observables import resolve_node as resolve_uid
 from carve.model.properties import Property, PropertyKind
 from carve.model.world import Domain, Kind
 from carve.runtime.status import FAILURE, RUNNING, SUCCESS, Status
 from carve.translate.exprs import SBool, SNum, SStr, SymVal, Translator, Unsupported, from_domain
-from carve.translate.terms import FALSE, TRUE, Fin, and_, ite_int, not_, or_
+from carve.translate.terms import TRUE, Fin, and_, ite_int, not_, or_
 from carve.translate.ts import Liveness, TransitionSystem, Var
 
 NODE_FUNCTIONS = ("status", "ticked", "halted", "running", "started")
@@ -260,6 +260,3 @@ def _fairness(ctx: PropertyContext, tree: Tree, prop: Property,
             raise Unsupported(f"the fairness assumption '{fairness.kind}'")
     return tuple(pairs)
 
-
-def _unused() -> None:
-    del FALSE, Fin

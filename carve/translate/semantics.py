@@ -21,7 +21,7 @@ import z3  # type: ignore[import-untyped]
 
 from carve.errors import CarveError
 from carve.model.contracts import BoundModel, Contract, LeafKind
-from carve.model.expr.ast import Call, Expr, Program
+from carve.model.expr.ast import Call, Program
 from carve.model.ir import Category, Node, PortKind, Tree
 from carve.model.observables import STATUS_VALUES as STATUS_NUMBERS
 from carve.model.world import Assignment, Domain, Kind, Variable
@@ -1499,9 +1499,6 @@ class WorldContext:
     def call(self, call: Call, guard: z3.BoolRef) -> SymVal | None:
         return None
 
-
-def _unused(*_: object) -> None:
-    del SNum, ite_int, Expr, Callable
 
 
 __all__ = ["Unrolling", "Frame", "STATUS_VALUES", "InputSpec", "LeafOccurrence", "from_domain"]

@@ -114,7 +114,7 @@ def ts_successors(ts: TransitionSystem, values: Values, limit: int = 5000) -> tu
                                                                                     bool, bool]:
     """The distinct next states from ``values`` (without fault), and whether an error /
     an overflow successor exists."""
-    cur, nxt, inp = ts.current(), ts.primed(), ts.input_consts()
+    nxt, inp = ts.primed(), ts.input_consts()
     fixed = {name: (z3.BoolVal(value) if isinstance(value, bool) else z3.IntVal(value)) for name, value in values.items()}
     solver = z3.Solver()
     solver.add(z3.simplify(ts.trans(fixed, inp, nxt)))

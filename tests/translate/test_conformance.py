@@ -15,7 +15,7 @@ import random
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from carve.check.system import System, SystemState
+from carve.check.system import System
 from carve.errors import CarveError
 from carve.runtime.machine import TickMode
 from carve.translate import TransitionSystem, translate
