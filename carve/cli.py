@@ -131,7 +131,8 @@ def _run(args: argparse.Namespace) -> int:
 
     return run_command(RunOptions(
         args.tree, properties=args.properties, no_properties=args.no_properties, blackboard=args.blackboard,
-        skills=args.skills, skills_config=args.skills_config, script=args.script, realtime=args.realtime,
+        skills=args.skills, skills_config=args.skills_config, script=args.script, registry=args.registry,
+        realtime=args.realtime,
         period_ms=args.period_ms,
         exactly=args.exactly, max_ticks=args.max_ticks or None, trace_out=args.trace_out,
         on_violation=args.on_violation, tick_bound_ms=args.tick_bound_ms, halt_bound_ms=args.halt_bound_ms,
@@ -202,6 +203,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--skills", default="local", choices=("local", "remote", "scripted"),
                      help="skills in this process (default), as Thrift servers, one process each, or the "
                           "answers of a leaf script (no skills, no robot)")
+    run.add_argument("--registry", metavar="FILE|HOST:PORT",
+                     help="with --skills remote: start nothing, find skill servers that already run (carve skills "
+                          "serve) through this registry file or name service, and tick on the wall clock")
     run.add_argument("--script", help="the leaf script of --skills scripted (default: <tree>.script next to the "
                                       "tree; see carve/runtime/scripted.py)")
     run.add_argument("--skills-config", help="carve skills serve configuration (default: <tree>.skills.yaml next to "

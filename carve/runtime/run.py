@@ -15,7 +15,11 @@ On embedded defaults nothing is started by hand: ``carve run trees/fetch_bottle.
    remote``; the robot stays here, behind a robot service). ``--skills scripted`` takes
    the leaves' answers from a leaf script instead (``--script``, default ``<tree>.script``
    next to the tree; :mod:`carve.runtime.scripted`): no skills, no robot and no world to
-   observe, the same trace and the monitors of what the nodes did;
+   observe, the same trace and the monitors of what the nodes did. ``--skills remote
+   --registry FILE|HOST:PORT`` starts nothing: it finds servers that already run
+   (``carve skills serve``, here or on another computer) through a registry file or a
+   name service, ticks on the wall clock (their world moves on its own), and observes the
+   world through the blackboard server's flags only (the robot is the servers');
 3. ticks the tree every ``--period-ms`` [ms] on simulated time in lock-step with the
    robot (``--realtime``: on the wall clock), with every runtime monitor
    (:mod:`carve.runtime.monitoring`) after every tick;
@@ -44,6 +48,7 @@ The same command gives the same trace, local or remote, unless a wall-clock boun
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.resources
 import sys
 from dataclasses import dataclass
@@ -63,12 +68,11 @@ from carve.runtime.monitoring.propagation import tree_servers
 from carve.runtime.monitoring.run_monitor import MonitorSettings, RunMonitor
 from carve.runtime.monitoring.verdicts import PENDING, VIOLATED, Violation
 from carve.runtime.monitoring.world import WorldObserver
-from carve.runtime.skill_setup import (LocalSkills, RemoteSkills, ScriptedSkills, blackboard_spec, uses_robot,
-                                      with_blackboard)
+from carve.runtime.skill_setup import AttachedSkills, LocalSkills, RemoteSkills, ScriptedSkills, with_blackboard
 from carve.runtime.trace import Trace, TraceStep, TraceWriter, format_step
 from carve.skills.blackboard import load_ini
 from carve.skills.leaves import SkillLeaves
-from carve.skills.serve import ServeConfig, load_config
+from carve.skills.serve import ServeConfig, blackboard_spec, load_config, uses_robot
 
 if TYPE_CHECKING:
     from carve.sim.record import Recorder
@@ -91,6 +95,7 @@ class RunOptions:
     skills: str = "local"  # or "remote", "scripted"
     skills_config: str | None = None
     script: str | None = None  # the leaf script of --skills scripted (default <tree>.script)
+    registry: str | None = None  # remote skills that already run: a registry file, or a name service's host:port
     realtime: bool = False
     period_ms: int = 100
     exactly: bool = False
@@ -153,6 +158,17 @@ class Run:
         if options.script is not None and options.skills != "scripted":
             raise CarveError("--script gives the answers of scripted leaves", expected="--skills scripted",
                              found=f"--skills {options.skills}")
+        if options.registry is not None:
+            if options.skills != "remote":
+                raise CarveError("--registry finds skill servers that already run", expected="--skills remote",
+                                 found=f"--skills {options.skills}")
+            for flag, value in (("--skills-config", options.skills_config), ("--fault", options.fault),
+                                ("--record", options.record), ("--plot", options.plot), ("--scene", options.scene)):
+                if value is not None:
+                    raise CarveError(f"{flag} is about the skills and robot carve run starts; with --registry the "
+                                     "servers already run, with their robot", found=f"{flag} {value}",
+                                     expected=f"--registry without {flag}, or {flag} without --registry")
+            options = dataclasses.replace(options, realtime=True)  # their world moves on its own: wall time
         if options.on_violation not in POLICIES:
             raise CarveError(f"unknown --on-violation '{options.on_violation}'", choices=POLICIES)
         if options.period_ms <= 0:
@@ -185,7 +201,7 @@ class Run:
         self.err = err or sys.stderr
         self.observers: list[TickObserver] = []
         self.setup: Callable[[Run], None] | None = None
-        self.skills: LocalSkills | RemoteSkills | ScriptedSkills | None = None
+        self.skills: LocalSkills | RemoteSkills | AttachedSkills | ScriptedSkills | None = None
         self.executor: Executor | None = None
         self.monitor: RunMonitor | None = None
         self._failed = ""
@@ -217,6 +233,10 @@ class Run:
                 raise CarveError(f"no leaf script for {options.tree}", SourceLocation(str(self.script_path)),
                                  expected=f"--script FILE, or {self.script_path}")
             return
+        if options.registry is not None:
+            if board is not None:  # the flags to observe; else the blackboard server's own at the start
+                self.contents = load_ini(board)
+            return
         config: ServeConfig = load_config(config_path)
         spec = blackboard_spec(config)
         if board is None and spec is not None and "ini" in spec.args:
@@ -245,7 +265,9 @@ class Run:
         if options.skills == "scripted":
             self.skills = ScriptedSkills(self.script_path)
             return self
-        if options.skills == "local":
+        if options.registry is not None:
+            self.skills = AttachedSkills(options.registry, timeout_s=options.timeout_s)
+        elif options.skills == "local":
             self.skills = LocalSkills(self.config, self.robot)
         else:
             self.skills = RemoteSkills(self.config, self.robot, timeout_s=options.timeout_s)
@@ -265,9 +287,11 @@ class Run:
     def _observer(self) -> WorldObserver | None:
         from carve.skills.seed.observers import SeedObserver, boolean_flags
 
+        assert self.skills is not None
+        if isinstance(self.skills, AttachedSkills):
+            return self.skills.observer(self.contents)
         if self.robot is None:
             return None
-        assert self.skills is not None
         if self.options.robot == "mujoco":
             from carve.sim.observers import PhysicsObserver
             from carve.sim.robot import MujocoRobot
@@ -283,7 +307,7 @@ class Run:
         mode = TickMode.EXACTLY if options.exactly else TickMode.ONCE
         tick_bound_ms = options.tick_bound_ms if options.tick_bound_ms is not None else options.period_ms
         settings = MonitorSettings(options.period_ms, mode, options.realtime, tick_bound_ms / 1000,
-                                   options.halt_bound_ms / 1000)
+                                   options.halt_bound_ms / 1000, free_world=options.registry is not None)
         leaves = self.skills.leaves
         skill_leaves = leaves if isinstance(leaves, SkillLeaves) else None  # their timings and faults
         recording = RecordingLeaves(leaves)
@@ -403,8 +427,12 @@ class Run:
             print("tick propagation (sent -> answered):", file=out)
             for s in stats:
                 print(f"  {s.summary()}", file=out)
-        where = f" (scripted leaves {self.script_path}" if self.options.skills == "scripted" else \
-            f" ({self.options.skills} skills, {self.options.robot} robot"
+        if self.options.skills == "scripted":
+            where = f" (scripted leaves {self.script_path}"
+        elif self.options.registry is not None:
+            where = f" (remote skills found through {self.options.registry}"
+        else:
+            where = f" ({self.options.skills} skills, {self.options.robot} robot"
         where += f", fault {self.options.fault}" if self.options.fault else ""
         where += f", properties {self.properties_path})" if self.properties_path else ", no properties)"
         print(f"trace: {result.trace_path}{where}", file=out)

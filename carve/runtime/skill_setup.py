@@ -1,5 +1,6 @@
 """Starting a run's skills: in this process (``--skills local``), as servers (``--skills
-remote``), or as the leaves of a leaf script (``--skills scripted``).
+remote``), or as the leaves of a leaf script (``--skills scripted``); or finding servers
+that already run elsewhere (``--skills remote --registry``).
 
 The first two read the same ``carve skills serve`` configuration (:mod:`carve.skills.serve`), so
 a tree meets the same skill classes either way; scripted leaves answer what a leaf
@@ -25,25 +26,18 @@ from carve.skills.blackboard import BlackboardServer
 from carve.skills.client import RemoteLeaves
 from carve.skills.leaves import SkillLeaves
 from carve.skills.local import LocalLeaves
-from carve.skills.registry import NameServiceRegistry
-from carve.skills.seed.observers import BlackboardClient, BlackboardReader
-from carve.skills.seed.remote import serve_robot
+from carve.skills.registry import NameServiceRegistry, open_registry
+from carve.runtime.monitoring.world import ObservationError, WorldObserver
+from carve.skills.seed.observers import BlackboardClient, BlackboardReader, FlagObserver, SeedObserver, boolean_flags
+from carve.skills.seed.remote import RemoteRobot, serve_robot
+from carve.skills.seed.world import seed_world
 from carve.skills.seed.services import RobotServices
-from carve.skills.serve import ServeConfig, ServerSpec, Serving, load_server_class
+from carve.skills.serve import (BLACKBOARD_CLASS, ROBOT_ARGUMENT, ROBOT_SERVICE, ServeConfig, ServerSpec, Serving,
+                                blackboard_spec, load_server_class, uses_robot, with_robot)
 from carve.skills.tick_server import TickServer
 from carve.skills.transport import ThriftServer
 
-ROBOT_ARGUMENT = "${robot}"
-_BLACKBOARD_CLASS = f"{BlackboardServer.__module__}:{BlackboardServer.__name__}"
 DEFAULT_BLACKBOARD = "/blackboard"
-
-
-def uses_robot(config: ServeConfig) -> bool:
-    return any(value == ROBOT_ARGUMENT for spec in config.servers for value in spec.args.values())
-
-
-def blackboard_spec(config: ServeConfig) -> ServerSpec | None:
-    return next((spec for spec in config.servers if spec.class_path == _BLACKBOARD_CLASS), None)
 
 
 def with_blackboard(config: ServeConfig, ini: Path | None) -> ServeConfig:
@@ -53,15 +47,10 @@ def with_blackboard(config: ServeConfig, ini: Path | None) -> ServeConfig:
     spec = blackboard_spec(config)
     args = {"ini": str(ini)}
     if spec is None:
-        servers = config.servers + (ServerSpec(DEFAULT_BLACKBOARD, _BLACKBOARD_CLASS, 0, args),)
+        servers = config.servers + (ServerSpec(DEFAULT_BLACKBOARD, BLACKBOARD_CLASS, 0, args),)
     else:
         servers = tuple(dataclasses.replace(s, args=args) if s is spec else s for s in config.servers)
     return dataclasses.replace(config, servers=servers)
-
-
-def _with_robot(config: ServeConfig, robot: object) -> list[tuple[ServerSpec, dict[str, Any]]]:
-    return [(spec, {key: robot if value == ROBOT_ARGUMENT else value for key, value in spec.args.items()})
-            for spec in config.servers]
 
 
 class LocalSkills:
@@ -71,10 +60,10 @@ class LocalSkills:
         if str(config.directory) not in sys.path:
             sys.path.insert(0, str(config.directory))
         self.servers: dict[str, TickServer] = {}
-        for spec, args in _with_robot(config, robot):
+        for spec in with_robot(config, robot).servers:
             cls = load_server_class(spec)
             try:
-                server = cls(**args)
+                server = cls(**spec.args)
             except Exception as exc:
                 raise CarveError(f"the skill server {spec.name} ({spec.class_path}) cannot be made: "
                                  f"{type(exc).__name__}: {exc}", spec.location) from None
@@ -109,8 +98,7 @@ class RemoteSkills:
             if robot is not None and uses_robot(config):
                 self.robot_server = serve_robot(robot, config.host)
             address = str(self.robot_server.address) if self.robot_server is not None else ROBOT_ARGUMENT
-            servers = tuple(dataclasses.replace(spec, args=args) for spec, args in _with_robot(config, address))
-            self.serving = Serving(dataclasses.replace(config, servers=servers), startup_timeout_s=startup_timeout_s)
+            self.serving = Serving(with_robot(config, address), startup_timeout_s=startup_timeout_s)
             self.serving.start()
         except BaseException:
             self.close()
@@ -141,6 +129,57 @@ class RemoteSkills:
         if self.robot_server is not None:
             self.robot_server.close()
             self.robot_server = None
+
+
+class AttachedSkills:
+    """Skill servers that already run (``carve skills serve`` here or on another computer),
+    found through ``registry``: a registry file, or the name service's ``host:port``.
+
+    Nothing is started or stopped here: the servers and their robot are theirs. The
+    blackboard server is ``blackboard`` when the registry has that name, the robot the
+    robot service ``/robot`` when it has that one (``carve skills serve`` registers its
+    robot so). ``timeout_s`` [s] bounds every call; ``retry_s`` [s] is how long a server
+    that failed is left alone.
+    """
+
+    def __init__(self, registry: str, *, blackboard: str = DEFAULT_BLACKBOARD, timeout_s: float = 0.5,
+                 retry_s: float = 1.0) -> None:
+        self.registry = open_registry(registry, timeout_s)
+        names = self.registry.names()  # a RegistryError now when the name service cannot be reached
+        self.blackboard_name = blackboard if blackboard in names else None
+        self.leaves = RemoteLeaves(self.registry, blackboard=self.blackboard_name, timeout_s=timeout_s,
+                                   retry_s=retry_s)
+        self._board = BlackboardClient(self.registry.resolve(blackboard), timeout_s) \
+            if self.blackboard_name is not None else None
+        self.robot = RemoteRobot(self.registry.resolve(ROBOT_SERVICE), timeout_s) if ROBOT_SERVICE in names else None
+
+    def blackboard(self) -> BlackboardReader | None:
+        return self._board
+
+    def observer(self, contents: Mapping[str, Mapping[str, str]]) -> WorldObserver | None:
+        """The world as the robot service and the blackboard's flags show it (None: neither is
+        registered). ``contents`` are the blackboard's (places, objects, flags); empty: read
+        from the blackboard server now."""
+        board = self._board
+        if board is None:
+            return None
+        try:
+            contents = contents or {target: board.getData(target) for target in board.listTarget()}
+        except ObservationError as exc:
+            raise CarveError(f"cannot read the blackboard at the start: {exc}") from None
+        flags = boolean_flags(contents)
+        if self.robot is None:
+            return FlagObserver(board, flags)
+        return SeedObserver(self.robot, seed_world(contents, f"the blackboard server {self.blackboard_name}"),
+                            board, flags)
+
+    def close(self) -> None:
+        """Closes this side's connections; the servers go on."""
+        self.leaves.close()
+        if self._board is not None:
+            self._board.close()
+        if self.robot is not None:
+            self.robot.close()
 
 
 class ScriptedSkills:

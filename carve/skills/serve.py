@@ -21,6 +21,12 @@ name service and serves until SIGTERM/SIGINT, or until this process is gone (eve
 killed with SIGKILL). Stopping this process stops them all: SIGTERM, a bounded join,
 then SIGKILL for any that did not stop.
 
+A server argument ``"${robot}"`` is the robot: ``carve run`` fills in its own. Served
+on their own, this process runs the robot (``--robot mujoco``, the default, or
+``kinematic``) in the world of the blackboard's file, advances it on the wall clock and
+registers its robot service as ``/robot`` (:mod:`carve.skills.seed.robot_host`), so
+``carve run --registry`` can observe it.
+
 Each server process starts a session of its own (``os.setsid``, with SIGINT blocked
 from its spawn until then), so a Ctrl-C typed at the terminal reaches this process
 only: it decides when the servers stop. ``carve run --skills remote`` relies on it to
@@ -30,6 +36,8 @@ halt the running skills, and have the halts acknowledged, before it stops the se
 from __future__ import annotations
 
 import argparse
+import contextlib
+import dataclasses
 import importlib
 import multiprocessing
 import os
@@ -41,7 +49,7 @@ from dataclasses import dataclass, field
 from multiprocessing.process import BaseProcess
 from pathlib import Path
 from types import FrameType
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Iterator, Mapping, Sequence
 
 from carve.errors import CarveError, SourceLocation
 from carve.model.yaml_source import Located, load_data
@@ -52,10 +60,17 @@ from carve.skills.registry import NAME_SERVICE_PORT, NameServer, RegistryError, 
 from carve.skills.tick_server import TickServer
 from carve.skills.transport import Address, ThriftServer
 
+if TYPE_CHECKING:
+    from carve.skills.seed.robot_host import RobotHost
+
 _TOP_KEYS = ("host", "nameserver", "registry", "blackboard", "servers")
 _SERVER_KEYS = ("name", "class", "port", "args")
 _BLACKBOARD_KEYS = ("name", "ini", "port")
-_BLACKBOARD_CLASS = f"{BlackboardServer.__module__}:{BlackboardServer.__name__}"
+BLACKBOARD_CLASS = f"{BlackboardServer.__module__}:{BlackboardServer.__name__}"
+#: A server argument that is this text gets the robot (see :func:`with_robot`).
+ROBOT_ARGUMENT = "${robot}"
+#: The name ``carve skills serve`` registers the robot service of its robot under.
+ROBOT_SERVICE = "/robot"
 
 
 @dataclass(frozen=True)
@@ -156,8 +171,27 @@ def _blackboard(board: Any, data: Located, directory: Path) -> ServerSpec:
                          expected=f"keys {', '.join(_BLACKBOARD_KEYS)}")
     _known_keys(board, _BLACKBOARD_KEYS)
     args = {"ini": str(directory / _text(board, "ini"))} if "ini" in board else {}
-    return ServerSpec(_text(board, "name", "/blackboard"), _BLACKBOARD_CLASS, _port(board, "port", 0), args,
+    return ServerSpec(_text(board, "name", "/blackboard"), BLACKBOARD_CLASS, _port(board, "port", 0), args,
                       board.where())
+
+
+def uses_robot(config: ServeConfig) -> bool:
+    """Whether a server of ``config`` takes the robot (an argument ``"${robot}"``)."""
+    return any(value == ROBOT_ARGUMENT for spec in config.servers for value in spec.args.values())
+
+
+def with_robot(config: ServeConfig, robot: object) -> ServeConfig:
+    """``config`` whose ``"${robot}"`` arguments are ``robot``: the robot object for servers in
+    this process, the ``host:port`` of its robot service for server processes."""
+    servers = tuple(dataclasses.replace(spec, args={key: robot if value == ROBOT_ARGUMENT else value
+                                                     for key, value in spec.args.items()})
+                    for spec in config.servers)
+    return dataclasses.replace(config, servers=servers)
+
+
+def blackboard_spec(config: ServeConfig) -> ServerSpec | None:
+    """The blackboard server of ``config``, if it has one."""
+    return next((spec for spec in config.servers if spec.class_path == BLACKBOARD_CLASS), None)
 
 
 def load_server_class(spec: ServerSpec) -> type[TickServer]:
@@ -179,11 +213,15 @@ class Serving:
     """The name service (in this process) and one process per server, as a context manager.
 
     ``startup_timeout_s`` [s] bounds the wait for every server to register;
-    ``stop_timeout_s`` [s] how long stopping waits before killing.
+    ``stop_timeout_s`` [s] how long stopping waits before killing. ``services`` are
+    served by this process already (the robot's): they are registered with the name
+    service and written to the registry file with the servers.
     """
 
-    def __init__(self, config: ServeConfig, *, startup_timeout_s: float = 10.0, stop_timeout_s: float = 2.0) -> None:
+    def __init__(self, config: ServeConfig, *, startup_timeout_s: float = 10.0, stop_timeout_s: float = 2.0,
+                 services: Mapping[str, Address] | None = None) -> None:
         self.config = config
+        self.services = dict(services or {})
         self.startup_timeout_s = startup_timeout_s
         self.stop_timeout_s = stop_timeout_s
         self.processes: dict[str, BaseProcess] = {}
@@ -210,6 +248,8 @@ class Serving:
         except OSError as exc:
             raise RegistryError(f"the name service cannot listen on {self.config.host}:"
                                 f"{self.config.nameserver_port}: {exc.strerror or exc}") from None
+        for name, address in self.services.items():
+            self._names.register_server(name, address)
         context = multiprocessing.get_context("spawn")
         try:
             for spec in self.config.servers:
@@ -232,7 +272,8 @@ class Serving:
             registered = self._names.servers()
             missing = [spec for spec in self.config.servers if spec.name not in registered]
             if not missing:
-                self.addresses = {spec.name: registered[spec.name] for spec in self.config.servers}
+                self.addresses = {**{spec.name: registered[spec.name] for spec in self.config.servers},
+                                  **self.services}
                 return
             for spec in missing:
                 code = self.processes[spec.name].exitcode
@@ -335,6 +376,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="carve skills serve",
                                      description="Run skill servers as separate processes, found by name.")
     parser.add_argument("config", help="YAML file listing the servers (see carve/skills/serve.py)")
+    parser.add_argument("--robot", default="mujoco", help="the robot that servers taking \"${robot}\" drive, run by "
+                                                         "this process on the wall clock: mujoco (default) or kinematic")
     args = parser.parse_args(argv)
     stop = threading.Event()
 
@@ -343,10 +386,13 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        with Serving(load_config(args.config)) as serving:
+        with serve_config(load_config(args.config), args.robot) as serving:
             print(f"name service at {serving.nameserver}", flush=True)
             for name, address in serving.addresses.items():
-                print(f"{name} at {address} (pid {serving.processes[name].pid})", flush=True)
+                process = serving.processes.get(name)
+                print(f"{name} at {address} " + (f"(pid {process.pid})" if process is not None else
+                                                 f"(the {args.robot} robot, this process, stepped on the wall clock)"),
+                      flush=True)
             print("ready", flush=True)
             reported: set[str] = set()
             while not stop.wait(0.2):
@@ -362,6 +408,32 @@ def main(argv: Sequence[str] | None = None) -> int:
             signal.signal(sig, handler)
     print("stopped", flush=True)
     return 0
+
+
+@contextlib.contextmanager
+def serve_config(config: ServeConfig, robot: str = "mujoco") -> Iterator[Serving]:
+    """``config`` served, with the ``robot`` (``mujoco`` or ``kinematic``) its servers take, if
+    any, run by this process (registered as :data:`ROBOT_SERVICE`), until the block ends."""
+    host = _host_robot(config, robot) if uses_robot(config) else None
+    try:
+        served = with_robot(config, str(host.address)) if host is not None else config
+        with Serving(served, services={ROBOT_SERVICE: host.address} if host is not None else None) as serving:
+            yield serving
+    finally:
+        if host is not None:
+            host.close()
+
+
+def _host_robot(config: ServeConfig, kind: str) -> RobotHost:
+    """The robot of the servers that take ``"${robot}"``, in the world of the blackboard's file."""
+    from carve.skills.seed.robot_host import RobotHost, make_robot
+
+    board = blackboard_spec(config)
+    if board is None or "ini" not in board.args:
+        where = next(spec.location for spec in config.servers if ROBOT_ARGUMENT in spec.args.values())
+        raise CarveError("a server takes the robot, whose world (places, objects) is read from the blackboard's "
+                         "file, and there is none", where, expected="blackboard: {ini: FILE.ini}")
+    return RobotHost(make_robot(kind, Path(board.args["ini"])), config.host)
 
 
 if __name__ == "__main__":

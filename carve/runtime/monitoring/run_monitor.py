@@ -62,13 +62,16 @@ class SkillRecords(Protocol):
 class MonitorSettings:
     """``period_ms`` [ms] between ticks; ``wall_clock``: durations are also bounded in
     seconds; ``tick_bound_s`` [s] a skill may take to answer a tick, ``halt_bound_s``
-    [s] to acknowledge a halt."""
+    [s] to acknowledge a halt. ``free_world``: the world moves on its own, between and
+    during ticks (a robot of its own, not stepped by the run), so a variable that an
+    outcome of a RUNNING leaf assigns may change before the leaf reports the outcome."""
 
     period_ms: int = 100
     mode: TickMode = TickMode.ONCE
     wall_clock: bool = False
     tick_bound_s: float = 0.1
     halt_bound_s: float = 0.5
+    free_world: bool = False
 
 
 def _no_violation(events: list[Violation]) -> None:
@@ -182,7 +185,8 @@ class RunMonitor:
         world, error = self._observe()
         timings, faults = self._records()
         report = self._contracts(facts, Worlds(previous, start, world, self.stale), faults)
-        self.world_monitor.on_tick(record.tick, previous, world, report.assigned, error, self.stale)
+        self.world_monitor.on_tick(record.tick, previous, world, report.assigned | self._running_effects(facts), error,
+                                   self.stale)
         self.propagation.on_tick(record.tick, timings, faults)
         if record.missed_periods:
             self.board.violate(PERIOD, record.tick, f"tick {record.tick} started {record.missed_periods} "
@@ -208,6 +212,13 @@ class RunMonitor:
         self._emit(self._step(facts, previous, previous, world, report))
 
     # -- helpers ----------------------------------------------------------------------------
+
+    def _running_effects(self, facts: TickFacts) -> set[str]:
+        """With a free world: the variables the outcomes of the leaves RUNNING after the tick assign."""
+        if not self.settings.free_world or self.bound is None:
+            return set()
+        return {assignment.target for uid, contract in self.bound.contracts if facts.running(uid)
+                for outcome in contract.outcomes for assignment in outcome.effects}
 
     def _records(self) -> tuple[list[TickTiming], list[SkillFault]]:
         if self.skills is None:

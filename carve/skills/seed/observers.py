@@ -16,6 +16,7 @@ The seed contracts speak of a world of named places and facts; the robot has pos
   property of the initial blackboard whose value is ``true`` or ``false``.
 
 A flag that cannot be read raises :class:`ObservationError` with the robot's variables.
+:class:`FlagObserver` observes the flags alone, for skills whose robot runs elsewhere.
 """
 
 from __future__ import annotations
@@ -34,6 +35,8 @@ class BlackboardReader(Protocol):
     """What an observer reads of the blackboard service (a BlackboardServer has it)."""
 
     def getData(self, target: str) -> Mapping[str, str]: ...
+
+    def listTarget(self) -> list[str]: ...
 
 
 def boolean_flags(contents: Mapping[str, Mapping[str, str]]) -> tuple[tuple[str, str], ...]:
@@ -79,16 +82,39 @@ class SeedObserver:
             world[f"{obj}_held"] = obj in held.values()
             world[f"{obj}_visible"] = robot.perception.visible(obj)
         if self.blackboard is not None:
-            read: dict[str, Mapping[str, str]] = {}
-            for target, flag in self.flags:
-                if target not in read:
-                    try:
-                        read[target] = self.blackboard.getData(target)
-                    except Exception as exc:
-                        raise ObservationError(f"cannot read the flags of '{target}' from the blackboard: "
-                                               f"{exc}", world) from None
-                world[f"{target}_{flag}"] = read[target].get(flag, "").strip().lower() == "true"
+            world.update(read_flags(self.blackboard, self.flags, world))
         return world
+
+
+def read_flags(blackboard: BlackboardReader, flags: tuple[tuple[str, str], ...],
+               observed: Mapping[str, Value] | None = None) -> dict[str, Value]:
+    """``<target>_<flag>`` of each of ``flags``: whether the blackboard has it ``true``.
+
+    Raises :class:`ObservationError` (with ``observed``, what was read before) when the
+    blackboard does not answer."""
+    read: dict[str, Mapping[str, str]] = {}
+    world: dict[str, Value] = {}
+    for target, flag in flags:
+        if target not in read:
+            try:
+                read[target] = blackboard.getData(target)
+            except Exception as exc:
+                raise ObservationError(f"cannot read the flags of '{target}' from the blackboard: {exc}",
+                                       {**(observed or {}), **world}) from None
+        world[f"{target}_{flag}"] = read[target].get(flag, "").strip().lower() == "true"
+    return world
+
+
+class FlagObserver:
+    """Observes the ``flags`` of ``blackboard`` alone: the world of skills that run
+    elsewhere, with a robot this process cannot reach."""
+
+    def __init__(self, blackboard: BlackboardReader, flags: tuple[tuple[str, str], ...]) -> None:
+        self.blackboard = blackboard
+        self.flags = flags
+
+    def observe(self) -> dict[str, Value]:
+        return read_flags(self.blackboard, self.flags)
 
 
 class BlackboardClient:
@@ -103,10 +129,16 @@ class BlackboardClient:
         self._connection: Connection | None = None
 
     def getData(self, target: str) -> Mapping[str, str]:
+        return dict(self._call("getData", target) or {})
+
+    def listTarget(self) -> list[str]:
+        return list(self._call("listTarget") or [])
+
+    def _call(self, method: str, *args: Any) -> Any:
         try:
             if self._connection is None:
                 self._connection = Connection(self._service, self.address, self.timeout_s)
-            return dict(self._connection.client.getData(target) or {})
+            return getattr(self._connection.client, method)(*args)
         except Exception as exc:
             self.close()
             raise ObservationError(f"the blackboard service at {self.address} did not answer: "
