@@ -19,7 +19,7 @@ On embedded defaults nothing is started by hand: ``carve run trees/fetch_bottle.
    --registry FILE|HOST:PORT`` starts nothing: it finds servers that already run
    (``carve skills serve``, here or on another computer) through a registry file or a
    name service, ticks on the wall clock (their world moves on its own), and observes the
-   world through the blackboard server's flags only (the robot is the servers');
+   world through their robot service and the blackboard server;
 3. ticks the tree every ``--period-ms`` [ms] on simulated time in lock-step with the
    robot (``--realtime``: on the wall clock), with every runtime monitor
    (:mod:`carve.runtime.monitoring`) after every tick;

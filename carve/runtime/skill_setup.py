@@ -2,13 +2,14 @@
 remote``), or as the leaves of a leaf script (``--skills scripted``); or finding servers
 that already run elsewhere (``--skills remote --registry``).
 
-The first two read the same ``carve skills serve`` configuration (:mod:`carve.skills.serve`), so
-a tree meets the same skill classes either way; scripted leaves answer what a leaf
-script says (:mod:`carve.runtime.scripted`), with no servers and no robot. Server arguments that are the text
-``"${robot}"`` get the run's robot: the robot object in-process, the ``host:port`` of a
-robot service (:func:`carve.skills.seed.remote.serve_robot`) that this process runs
-for remote skills. The blackboard server of the configuration is replaced or added
-with the run's blackboard file. Remote servers run in sessions of their own
+The first two read the same ``carve skills serve`` configuration
+(:mod:`carve.skills.serve`), so a tree meets the same skill classes either way; scripted
+leaves answer what a leaf script says (:mod:`carve.runtime.scripted`), with no servers
+and no robot. Server arguments that are the text ``"${robot}"`` get the run's robot:
+the robot object in-process, the ``host:port`` of a robot service
+(:func:`carve.skills.seed.remote.serve_robot`) that this process runs for remote
+skills. The blackboard server of the configuration is replaced or added with the run's
+blackboard file. Remote servers run in sessions of their own
 (:mod:`carve.skills.serve`): a Ctrl-C typed at the terminal reaches carve only, which
 halts the tree (the halts acknowledged) before it stops the servers.
 """
@@ -21,13 +22,13 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from carve.errors import CarveError, SourceLocation
+from carve.runtime.monitoring.world import ObservationError, WorldObserver
 from carve.runtime.scripted import ScriptedLeaves, load_script
 from carve.skills.blackboard import BlackboardServer
 from carve.skills.client import RemoteLeaves
 from carve.skills.leaves import SkillLeaves
 from carve.skills.local import LocalLeaves
 from carve.skills.registry import NameServiceRegistry, open_registry
-from carve.runtime.monitoring.world import ObservationError, WorldObserver
 from carve.skills.seed.observers import BlackboardClient, BlackboardReader, FlagObserver, SeedObserver, boolean_flags
 from carve.skills.seed.remote import RemoteRobot, serve_robot
 from carve.skills.seed.world import seed_world
@@ -157,9 +158,9 @@ class AttachedSkills:
         return self._board
 
     def observer(self, contents: Mapping[str, Mapping[str, str]]) -> WorldObserver | None:
-        """The world as the robot service and the blackboard's flags show it (None: neither is
-        registered). ``contents`` are the blackboard's (places, objects, flags); empty: read
-        from the blackboard server now."""
+        """The world as the robot service and the blackboard's flags show it (None without a
+        blackboard server: the robot's places and objects are read from it). ``contents``
+        are the blackboard's (places, objects, flags); empty: read from the server now."""
         board = self._board
         if board is None:
             return None

@@ -260,6 +260,19 @@ def test_a_world_that_changes_unexplained_violates_the_frame(tmp_path: Path) -> 
                              "environment update sets it")
 
 
+def test_in_a_free_world_a_running_skills_effect_may_show_before_it_reports_but_nothing_else_may_change(
+        tmp_path: Path) -> None:
+    early_arrival = {3: {"robot_at": "kitchen"}}  # the base arrives while go still answers RUNNING
+    steps, _ = run(tmp_path, FETCH, "go: R, R, R, S\ngrasp: R, S", between=early_arrival)
+    assert final(steps, "world").state == "violated"  # a world stepped with the ticks: the model must explain it
+    steps, _ = run(tmp_path, FETCH, "go: R, R, R, S\ngrasp: R, S", between=early_arrival, free_world=True)
+    assert all(final(steps, name).state == "satisfied" for name in ("world", "contract:go", "contract:grasp"))
+    steps, _ = run(tmp_path, FETCH, "go: R, R, R, S\ngrasp: R, S", between={3: {"bottle_held": True}},
+                   free_world=True)
+    record = final(steps, "world")
+    assert (record.state, record.tick) == ("violated", 3)  # no running skill's outcome sets it
+
+
 def test_a_start_the_contracts_do_not_allow_is_a_violation_at_tick_0(tmp_path: Path) -> None:
     steps, _ = run(tmp_path, FETCH, "go: R, S\ngrasp: R, S", world={**SEED_WORLD, "help_asked": True})
     record = steps[0].monitor("world")
