@@ -1,9 +1,10 @@
 """The MuJoCo robot: the seed's robot services (base, arms, perception, speech) over physics.
 
 :class:`MujocoRobot` implements :class:`~carve.skills.seed.services.SimulatedRobot`:
-``advance(dt_s)`` runs ``dt_s / timestep`` physics steps (2 ms in ``sim/kitchen.xml``),
-the controllers (:mod:`carve.sim.base`, :mod:`carve.sim.arm`) every ``CONTROL_PERIOD_S``
-[s] (the servos in the physics run at every step in between); nothing
+``advance(dt_s)`` runs the whole control periods of ``dt_s``: the controllers
+(:mod:`carve.sim.base`, :mod:`carve.sim.arm`) once per ``CONTROL_PERIOD_S`` [s], the
+physics steps in it (2 ms each in ``sim/kitchen.xml``; the servos run at every one), and
+carries the rest of ``dt_s`` to the next call; nothing
 moves between two calls, so a run in lock-step with the tree is deterministic: the
 same commands give the same states, bit for bit. Time is counted in physics steps.
 
@@ -52,6 +53,7 @@ class MujocoRobot:
         self.scene: Scene = load_scene(world, scene_path)
         self.lock = threading.RLock()
         self.steps = 0
+        self._carried_s = 0.0  # advance() time not yet stepped: less than a control period [s]
         self.base_controller = BaseController(self.scene, p.max_speed_m_s, p.max_turn_rad_s, p.goal_tolerance_m,
                                               p.goal_tolerance_rad)
         self.arm_controllers = {arm: ArmController(self.scene, arm, p.arm_reach_m) for arm in ARMS}
@@ -100,23 +102,24 @@ class MujocoRobot:
     # -- time ------------------------------------------------------------------------------------
 
     def advance(self, dt_s: float) -> None:
-        """Move time on by ``dt_s`` [s] (a whole number of physics steps)."""
+        """Move time on by ``dt_s`` [s], in whole control periods: what is left of ``dt_s`` is
+        carried to the next call, so the controllers' clocks and the physics' stay one."""
         with self.lock:
             model, data = self.scene.model, self.scene.data
             per_control = self._steps(CONTROL_PERIOD_S)
             control_s = per_control * self.scene.timestep_s
-            left = max(1, round(dt_s / self.scene.timestep_s))
-            while left > 0:
-                n = min(per_control, left)
+            self._carried_s += dt_s
+            periods = int(self._carried_s / control_s + 1e-9)
+            self._carried_s -= periods * control_s
+            for _ in range(periods):
                 self.base_controller.step(control_s)
                 for controller in self.arm_controllers.values():
                     controller.step(control_s)
                 self._dynamic_fault()
-                mujoco.mj_step(model, data, nstep=n)
-                self.steps += n
-                left -= n
-                self._count_down(n)
-                self._note_held(n * self.scene.timestep_s)
+                mujoco.mj_step(model, data, nstep=per_control)
+                self.steps += per_control
+                self._count_down(per_control)
+                self._note_held(control_s)
                 for listener in self.listeners:
                     listener(self)
 

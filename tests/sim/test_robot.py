@@ -172,3 +172,14 @@ def test_the_arm_on_the_bottles_side_grasps_it_from_either_start_within_its_time
     for _ in range(5):
         robot.advance(0.1)
     assert robot.arms.holding(arm) == "bottle"
+
+
+def test_uneven_advances_keep_the_controllers_clocks_with_the_physics() -> None:
+    """A robot stepped on the wall clock gets what time passed (13 ms, 7 ms...), not whole periods."""
+    robot = at_kitchen()
+    robot.arms.grasp("left_arm", "bottle")
+    controller, start_s = robot.arm_controllers["left_arm"], robot.time_s
+    for dt_s in (0.013, 0.007, 0.0105, 0.0195) * 10:
+        robot.advance(dt_s)
+    assert robot.time_s - start_s == pytest.approx(0.5, abs=1e-9)  # 50 control periods, nothing carried
+    assert controller.grasp_s == pytest.approx(robot.time_s - start_s, abs=1e-9)
