@@ -166,3 +166,26 @@ def _alive(pid: int) -> bool:
             return stat.read().split(") ")[1][0] != "Z"
     except FileNotFoundError:
         return False
+
+
+def test_serving_the_seed_skills_hosts_their_robot_and_ctrl_c_stops_it_with_the_servers() -> None:
+    root = Path(__file__).resolve().parents[2]
+    process = subprocess.Popen([sys.executable, "-m", "carve.skills.serve", "trees/fetch_bottle.skills.yaml",
+                                "--robot", "kinematic"], stdout=subprocess.PIPE, text=True, cwd=root)
+    assert process.stdout is not None
+    try:
+        lines = []
+        for line in process.stdout:
+            if line.strip() == "ready":
+                break
+            lines.append(line.strip())
+        robot = next(line for line in lines if line.startswith("/robot at "))
+        assert robot.endswith("(the kinematic robot, this process, stepped on the wall clock)")
+        nameserver = open_registry(lines[0].removeprefix("name service at "))
+        assert "/robot" in nameserver.names() and "/navigation_module" in nameserver.names()
+        process.send_signal(signal.SIGINT)
+        assert process.wait(timeout=10) == 0
+        assert process.stdout.read().strip() == "stopped"
+    finally:
+        if process.poll() is None:
+            process.kill()
