@@ -261,3 +261,18 @@ def test_the_robot_carries_the_bottle_home_and_lets_go_of_it_in_the_tick_release
     release = next(tick for tick, event in leaf_events(result) if event == "release:S")
     assert worlds[release - 1]["holding"] == "left_arm" and worlds[release - 1]["robot_at"] == "home"
     assert worlds[release]["holding"] == "nothing" and worlds[release]["bottle_held"] is False
+
+
+def test_served_skills_with_their_own_mujoco_robot_on_the_wall_clock_fetch_the_bottle(tmp_path: Path) -> None:
+    """The robot carve skills serve hosts moves on its own; its grasps keep their physical timing."""
+    from carve.skills.serve import load_config, serve_config
+
+    trace = tmp_path / "free.jsonl"
+    with serve_config(load_config("trees/fetch_bottle.skills.yaml"), "mujoco") as serving:
+        code, out, err = run_carve("run", TREE, "--skills", "remote", "--registry", str(serving.nameserver),
+                                   "--trace-out", str(trace), "--quiet")
+    steps = read_jsonl(trace).steps
+    assert steps[-1].root == "SUCCESS" and [(c.uid, c.outcome) for c in steps[-1].leaves] == [(11, "S")], out + err
+    # uid 11 is grasp_left: the right arm cannot reach, the left one holds the bottle
+    contracts = [record for record in steps[-1].monitors if record.property.startswith("contract:")]
+    assert len(contracts) == 7 and all(record.state == "satisfied" for record in contracts), out
