@@ -21,8 +21,11 @@ function of a single state. It keeps only what the properties checked read
 graph of an explicit search as small as the properties allow (the tree's semantics never
 read the observation, so the projection merges states without changing any step).
 
-Finite by construction: the clock is stored relative to the timers' deadlines (a state
-has ``now_ms == 0``), a leaf's count of consecutive RUNNING answers saturates where its
+Time is the executor's: root tick k runs at (k-1)·``period_ms``. Finite by construction:
+every state's clock reads 0 and the nodes that read the clock (timers, RateController,
+SpeedController) keep their times relative to it, saturated where they can no longer
+tell two times apart (:meth:`carve.runtime.engine.Engine.shift_clock`, defined by each
+node family next to its runtime semantics); a leaf's count of consecutive RUNNING answers saturates where its
 contract stops telling counts apart, and the tick counter saturates at ``tick_cap + 1``
 (``tick`` is exact up to ``tick_cap``; :func:`tick_cap_for` picks a cap that keeps every
 comparison of ``tick`` with a constant in the given properties exact).
@@ -74,7 +77,6 @@ from carve.model.properties import Property, PropertyKind
 from carve.model.world import Assignment, Domain, Kind, Variable
 from carve.runtime.engine import Engine, TickResult
 from carve.runtime.machine import LeafContext, TickMode
-from carve.runtime.nodes.timers import DelayRunner, SleepRunner, TimeoutRunner
 from carve.runtime.state import TreeState, Value
 from carve.runtime.status import IDLE, RUNNING, SUCCESS, Status
 from carve.runtime.trace import EnvironmentChoice, LeafChoice
@@ -523,16 +525,6 @@ class System:
         self._plans: dict[int, _LeafPlan] = {}
         self._caps = {uid: (c.max_ticks if c.max_ticks is not None else c.min_ticks)
                       for uid, c in self.contracts.items()}
-        # Timers: deadlines are stored relative to the clock, which then always reads 0.
-        self._timers: list[tuple[int, str]] = []
-        self._relative_time = True
-        for runner in self.engine.timers:
-            if isinstance(runner, (TimeoutRunner, DelayRunner)):
-                self._timers.append((runner.uid, "tuple"))
-            elif isinstance(runner, SleepRunner):
-                self._timers.append((runner.uid, "deadline"))
-            else:  # a timer whose memory carve does not know: keep absolute time
-                self._relative_time = False
         # Record which nodes are ticked while IDLE (the `started` observable), and let the
         # exploration see where each pass of a tickOnce starts.
         self._pass_hook: Callable[[], None] | None = None
@@ -833,22 +825,12 @@ class System:
         return at_pass
 
     def _advance(self, tree: TreeState) -> TreeState:
-        """The tree state one period later, with the clock normalised to 0 when possible."""
+        """The tree state one period later, on a clock set back to 0: every time in node
+        memory is kept relative to it, saturated where the node cannot tell times apart
+        (:meth:`Engine.shift_clock`), so the runtime's clock and this one give the same ticks."""
         later = tree.now_ms + self.period_ms
-        if not self._relative_time:
-            return TreeState(tree.status, tree.memory, tree.blackboard, later, tree.wake_up, 0)
-        if not self._timers:
-            return TreeState(tree.status, tree.memory, tree.blackboard, 0, tree.wake_up, 0)
-        memory = list(tree.memory)
-        for uid, kind in self._timers:
-            data = memory[uid]
-            if kind == "tuple":
-                started, flag, deadline = cast(tuple[bool, bool, "int | None"], data)
-                if deadline is not None:
-                    memory[uid] = (started, flag, max(deadline - later, 0))
-            elif data is not None:
-                memory[uid] = max(cast(int, data) - later, 0)
-        return TreeState(tree.status, tuple(memory), tree.blackboard, 0, tree.wake_up, 0)
+        shifted = self.engine.shift_clock(tree.with_time(later), later)
+        return TreeState(shifted.status, shifted.memory, shifted.blackboard, 0, shifted.wake_up, 0)
 
     # --- pure subtrees (carve.check.pure_subtrees) -----------------------------------------------
 

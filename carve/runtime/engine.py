@@ -80,6 +80,7 @@ class Engine:
         self.root = self._build(tree.root, runners)
         self.runners = [runners[uid] for uid in sorted(runners)]
         self.timers = [r for r in self.runners if isinstance(r, TimerRunner)]
+        self.clock_readers = [r for r in self.runners if r.reads_clock]
         self._names = {node.uid: node.name for node in tree.nodes}
         self.observing = observe
         if observe:
@@ -157,6 +158,19 @@ class Engine:
         names = self._names
         return self._save(state.ticks), tuple(LeafEvent(uid, names[uid], _OUTCOME[code])
                                               for uid, code in self._take_events())
+
+    def shift_clock(self, state: TreeState, by_ms: int) -> TreeState:
+        """``state`` on a clock set back by ``by_ms`` [ms]: the clock and every time in the
+        memory of the nodes that read it (:meth:`Runner.shift_clock`), saturated where
+        those nodes cannot tell times apart. Every later tick goes as it would from
+        ``state``: the closed system keeps its clock at 0 this way."""
+        if not self.clock_readers:
+            return state.with_time(state.now_ms - by_ms)
+        memory = list(state.memory)
+        for runner in self.clock_readers:
+            memory[runner.uid] = runner.shift_clock(memory[runner.uid], by_ms)
+        return TreeState(state.status, tuple(memory), state.blackboard, state.now_ms - by_ms, state.wake_up,
+                         state.ticks)
 
     def storage_key(self, key: str, scope: int = 0) -> str:
         """Where the entry ``key`` of a scope (0 = root blackboard) is stored."""

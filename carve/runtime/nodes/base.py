@@ -12,6 +12,13 @@ Hooks for subclasses:
   the whole tree is halted; it must reset the node's memory as BT.CPP's halt does,
   halt its RUNNING children, and leave the node IDLE. It must not tick anything.
 - ``initial_memory()`` is the memory of a node that has never been ticked.
+- ``shift_clock(memory, by_ms)``, for node types with ``reads_clock`` (their memory holds
+  times on ``machine.now_ms``), runs between root ticks, never during one: it returns the
+  memory as it reads on a clock set back by ``by_ms``, every time in it saturated where
+  the node can no longer tell times apart. Every later tick must go exactly as it would
+  from ``memory`` on the clock that was not set back: the closed system of
+  :mod:`carve.check.system` keeps its clock at 0 this way and stays finite. It must not
+  read or write the machine.
 """
 
 from __future__ import annotations
@@ -71,6 +78,9 @@ class Runner:
 
     #: Node types that keep memory (indices, counters, timers) between ticks.
     has_memory: ClassVar[bool] = False
+    #: Node types that read ``machine.now_ms`` and keep times in their memory; they
+    #: implement ``shift_clock``.
+    reads_clock: ClassVar[bool] = False
 
     __slots__ = ("node", "uid", "m", "children", "env", "_pre", "_while", "_post", "_on_halted", "execute")
 
@@ -128,6 +138,10 @@ class Runner:
 
     def tick(self) -> int:
         raise NotImplementedError
+
+    def shift_clock(self, memory: Hashable, by_ms: int) -> Hashable:
+        """``memory`` on a clock set back by ``by_ms`` [ms] (see the module docstring)."""
+        raise NotImplementedError(f"{type(self).__name__} declares reads_clock but cannot shift its clock")
 
     def halt(self) -> None:
         """ControlNode::halt: reset the children (halting RUNNING ones), become IDLE."""

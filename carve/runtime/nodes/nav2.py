@@ -4,7 +4,8 @@ Each runner follows the plugin of the same name in ros-navigation/navigation2,
 ``nav2_behavior_tree/plugins/control/*.cpp`` and ``.../decorator/*.cpp``, as built on
 BehaviorTree.CPP 4 (Nav2 Jazzy and later), which is the BT.CPP carve executes: these
 versions pass SKIPPED through where the older (BT.CPP 3, Humble) ones could not. Time
-is ``machine.now_ms``; none of these nodes signals a wake-up.
+is ``machine.now_ms`` (RateController and SpeedController read it and keep the start
+of their period); none of these nodes signals a wake-up.
 
 Three decorators decide from the robot's state, which Nav2 takes from ROS (TF, odometry,
 a topic) and carve takes from entries of the root blackboard, so that a world model, a
@@ -26,9 +27,9 @@ in the XML, which is how Nav2's trees set them.
 from __future__ import annotations
 
 import math
-from typing import Hashable
+from typing import Hashable, cast
 
-from carve.model.ir import Node
+from carve.model.ir import Node, PortKind
 from carve.runtime.machine import Machine, TickError
 from carve.runtime.nodes.base import DecoratorRunner, Runner, as_int
 from carve.runtime.registry import register_runner
@@ -58,6 +59,26 @@ def as_float(value: Value | None, node: Node, what: str) -> float:
 def _period(rate_hz: float) -> float:
     """1 / rate in [s]; a zero rate never expires, as the C++ division gives infinity."""
     return 1.0 / rate_hz if rate_hz else math.inf
+
+
+def _full_period_ms(period_s: float) -> int:
+    """The fewest whole [ms] that read as a full period (``elapsed >= period``)."""
+    if math.isinf(period_s):
+        return 0  # never expires: every elapsed time reads the same
+    full = max(math.ceil(period_s * 1000), 0)
+    while full / 1000.0 < period_s:  # the float division must agree with the runner's test
+        full += 1
+    return full
+
+
+def _shifted_start(start: int, by_ms: int, period_s: float | None) -> int:
+    """The start of a period on a clock set back by ``by_ms``, with the time elapsed since
+    saturated at a full period (only ``elapsed >= period`` is ever asked); ``period_s``
+    None when the period is not known between ticks (then nothing saturates)."""
+    shifted = start - by_ms
+    if period_s is None:
+        return shifted
+    return max(shifted, -_full_period_ms(period_s))
 
 
 class PipelineSequenceRunner(Runner):
@@ -228,14 +249,28 @@ class RateControllerRunner(DecoratorRunner):
     """
 
     has_memory = True
-    __slots__ = ("_hz",)
+    reads_clock = True
+    __slots__ = ("_hz", "_fixed_period")
 
     def __init__(self, node: Node, machine: Machine, children: list[Runner]) -> None:
         super().__init__(node, machine, children)
         self._hz = machine.port_reader(node, "hz", "10.0")
+        port = node.port("hz")
+        text = port.text if port is not None and port.kind is PortKind.LITERAL else "10.0" if port is None else None
+        #: the period [s] when ``hz`` is a literal: a blackboard entry may change between ticks
+        self._fixed_period: float | None = None
+        if text is not None:
+            try:
+                self._fixed_period = _period(float(text.strip()))
+            except ValueError:  # the tick reports the bad value
+                pass
 
     def initial_memory(self) -> Hashable:
         return (0, False)
+
+    def shift_clock(self, memory: Hashable, by_ms: int) -> Hashable:
+        start, first = cast(tuple[int, bool], memory)
+        return (_shifted_start(start, by_ms, self._fixed_period), first)
 
     def tick(self) -> int:
         m = self.m
@@ -332,6 +367,7 @@ class SpeedControllerRunner(DecoratorRunner):
     """
 
     has_memory = True
+    reads_clock = True
     __slots__ = ("_limits", "_speed", "_goal", "_goals")
 
     def __init__(self, node: Node, machine: Machine, children: list[Runner]) -> None:
@@ -344,6 +380,10 @@ class SpeedControllerRunner(DecoratorRunner):
 
     def initial_memory(self) -> Hashable:
         return (0, 1.0, False, None, None)
+
+    def shift_clock(self, memory: Hashable, by_ms: int) -> Hashable:
+        start, period, first, goal, goals = cast(tuple[int, float, bool, Value, Value], memory)
+        return (_shifted_start(start, by_ms, period), period, first, goal, goals)
 
     def _limit(self, name: str) -> float:
         value = as_float(self._limits[name](), self.node, name)

@@ -3,11 +3,13 @@
 A timer is armed with a deadline in [ms] on ``machine.now_ms``. The engine fires due
 timers before the first pass of a root tick and after every pass, which is where a
 BT.CPP timer thread would have fired between two ticks; firing signals a wake-up.
+A deadline is compared with the clock only by ``now_ms >= deadline``, so a deadline
+already reached reads the same as one reached just now (``shift_clock`` keeps it at 0).
 """
 
 from __future__ import annotations
 
-from typing import Hashable
+from typing import Hashable, cast
 
 from carve.model.ir import Node
 from carve.runtime.machine import Machine
@@ -15,14 +17,24 @@ from carve.runtime.nodes.base import DecoratorRunner, Runner, as_int
 from carve.runtime.status import FAILURE, IDLE, RUNNING, SUCCESS
 
 
+def _shifted(deadline: int | None, by_ms: int) -> int | None:
+    return None if deadline is None else max(deadline - by_ms, 0)
+
+
 class TimerRunner(Runner):
     """A node that owns a timer; ``fire`` runs when the clock reaches the deadline."""
 
     has_memory = True
+    reads_clock = True
     __slots__ = ()
 
     def fire(self) -> None:
         raise NotImplementedError
+
+    def shift_clock(self, memory: Hashable, by_ms: int) -> Hashable:
+        """Memory ``(started, flag, deadline [ms] or None)`` (Timeout, Delay)."""
+        started, flag, deadline = cast(tuple[bool, bool, "int | None"], memory)
+        return (started, flag, _shifted(deadline, by_ms))
 
 
 class TimeoutRunner(DecoratorRunner, TimerRunner):
@@ -135,6 +147,9 @@ class SleepRunner(TimerRunner):
         if deadline is not None and self.m.now_ms >= deadline:
             self.m.memory[self.uid] = None
             self.m.wake_up = True
+
+    def shift_clock(self, memory: Hashable, by_ms: int) -> Hashable:
+        return _shifted(cast("int | None", memory), by_ms)
 
     def halt(self) -> None:
         self.m.memory[self.uid] = None
