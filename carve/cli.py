@@ -69,8 +69,9 @@ def _verify(args: argparse.Namespace) -> int:
         raise CarveError(f"unknown property '{sorted(unknown)[0]}'", found=sorted(unknown)[0],
                          choices=[p.name for p in props.properties])
     mode = TickMode(args.mode)
-    results = verify(tree, bound, selected, engine=args.engine, timeout_s=args.timeout, mode=mode)
-    warnings = lint(tree, bound, System(tree, bound, mode))
+    results = verify(tree, bound, selected, engine=args.engine, timeout_s=args.timeout, mode=mode,
+                     period_ms=args.period_ms)
+    warnings = lint(tree, bound, System(tree, bound, mode, args.period_ms))
     for warning in warnings:
         print(warning, file=sys.stderr)
     if args.format == "sarif":
@@ -148,6 +149,17 @@ def _show(args: argparse.Namespace) -> int:
     return 0
 
 
+def _positive_ms(text: str) -> int:
+    """A period in [ms]: a positive integer (argparse reports the error and exits with 2)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive integer number of milliseconds, found '{text}'")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="carve", description="Verify and run BehaviorTree.CPP trees.")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -172,6 +184,9 @@ def build_parser() -> argparse.ArgumentParser:
                              "shortest counterexamples), kind (k-induction), pdr (Z3 Spacer) (default: auto)")
     verify.add_argument("--timeout", type=float, default=30.0, help="time limit per property in [s] (default 30)")
     verify.add_argument("--mode", default="once", choices=("once", "exactly"), help="BT.CPP tick mode")
+    verify.add_argument("--period-ms", type=_positive_ms, default=100,
+                        help="simulated time between root ticks in [ms], what timers (Timeout, Delay, Sleep, "
+                             "RateController) count (default 100)")
     verify.add_argument("--format", default="text", choices=("text", "sarif", "junit"), help="report format")
     verify.add_argument("--output", help="write the report to this file instead of standard output")
     verify.add_argument("--trace-out", help="write the first counterexample (or witness) as JSON lines")

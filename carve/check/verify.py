@@ -35,9 +35,13 @@ AUTO_TICK_SHARE = 0.1
 
 def verify(tree: Tree, bound: BoundModel, props: Sequence[Property], *, engine: str = "auto",
            timeout_s: float = 30.0, mode: TickMode = TickMode.ONCE, period_ms: int = 100) -> list[CheckResult]:
-    """One result per property, in order; ``timeout_s`` [s] applies to each property."""
+    """One result per property, in order; ``timeout_s`` [s] applies to each property;
+    ``period_ms`` [ms] is the simulated time between root ticks, what timers count."""
     if engine not in ENGINES:
         raise CarveError(f"unknown engine '{engine}'", found=engine, choices=ENGINES)
+    if period_ms <= 0:
+        raise CarveError("the period between root ticks must be positive", expected="a period in [ms] >= 1",
+                         found=str(period_ms))
     system = System(tree, bound, mode, period_ms)
     if engine == "explicit":
         return check_all(system, props, timeout_s=timeout_s)

@@ -64,3 +64,75 @@ def test_strict_refuses_leaves_without_contracts(tmp_path: Path, capsys: pytest.
     props.write_text("contracts: []\nproperties: []\n")
     assert main(["verify", str(tree), str(props), "--strict"]) == 2
     assert "--strict" in capsys.readouterr().err
+
+
+# --- --period-ms: what timers count --------------------------------------------------------------
+
+TIMEOUT_TREE = """\
+<root BTCPP_format="4">
+  <BehaviorTree ID="M">
+    <Timeout name="limit" msec="250">
+      <Work name="work"/>
+    </Timeout>
+  </BehaviorTree>
+</root>
+"""
+WORK_CONTRACT = """\
+contracts:
+  Work:
+    kind: action
+    running: {min_ticks: 0, max_ticks: 9}
+    outcomes: [SUCCESS]
+"""
+# tick 1 arms the timer at t = 0, so the 250 ms run out in tick 4 at 100 ms (t = 300),
+# in tick 6 at 50 ms (t = 250), in tick 3 at 125 ms (t = 250)
+TIMEOUT_PROPERTIES = """\
+contracts: [c.yaml]
+properties:
+  - name: not_halted_by_tick_5
+    never: halted(work) && tick <= 5
+  - name: halted_at_tick_3
+    reachable: halted(work) && tick == 3
+"""
+
+
+@pytest.fixture()
+def timeout_tree(tmp_path: Path) -> list[str]:
+    (tmp_path / "t.xml").write_text(TIMEOUT_TREE)
+    (tmp_path / "c.yaml").write_text(WORK_CONTRACT)
+    (tmp_path / "p.yaml").write_text(TIMEOUT_PROPERTIES)
+    return [str(tmp_path / "t.xml"), str(tmp_path / "p.yaml")]
+
+
+@pytest.mark.parametrize("engine", ["auto", "explicit", "bmc", "kind", "pdr"])
+def test_a_timeout_halts_its_child_by_tick_5_at_100_ms_but_not_at_50_ms(
+        engine: str, timeout_tree: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    budget = "2" if engine == "bmc" else "20"  # bmc runs until its time is spent
+    fast = ["verify", *timeout_tree, "--engine", engine, "--property", "not_halted_by_tick_5", "--timeout", budget]
+    assert main([*fast, "--period-ms", "100"]) == 1
+    assert "not_halted_by_tick_5 at tick 4" in capsys.readouterr().out
+    if engine == "bmc":  # bounded: no violation, and no proof either
+        assert main([*fast, "--period-ms", "50"]) == 3
+        assert "HOLDS UP TO" in capsys.readouterr().out
+    else:
+        assert main([*fast, "--period-ms", "50"]) == 0
+        assert "PROVED     not_halted_by_tick_5" in capsys.readouterr().out
+
+
+def test_the_default_period_is_100_ms_and_the_witness_trace_shows_the_period(
+        timeout_tree: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    reach = ["verify", *timeout_tree, "--engine", "explicit", "--property", "halted_at_tick_3"]
+    assert main(reach) == 1
+    capsys.readouterr()
+    assert main([*reach, "--period-ms", "125"]) == 0
+    assert "every 125 ms" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("period", ["0", "-5", "abc", "1.5"])
+def test_a_period_that_is_not_a_positive_integer_is_bad_input(
+        period: str, timeout_tree: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exited:
+        main(["verify", *timeout_tree, "--period-ms", period])
+    assert exited.value.code == 2
+    err = capsys.readouterr().err
+    assert f"argument --period-ms: expected a positive integer number of milliseconds, found '{period}'" in err
