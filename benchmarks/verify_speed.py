@@ -44,7 +44,7 @@ def report(name: str, nodes: int, results: list[CheckResult], seconds: float, pe
     """One line per family: size, time, verdicts, and the ratio to the peer's published time."""
     verdicts: dict[str, int] = {}
     for result in results:
-        key = result.verdict.name + (f"@{result.trace.steps[-1].tick}" if result.trace and result.verdict.name == "VIOLATED" else "")
+        key = result.label + (f"@{result.trace.steps[-1].tick}" if result.trace and result.verdict.name == "VIOLATED" else "")
         verdicts[key] = verdicts.get(key, 0) + 1
     shown = ", ".join(f"{count} {verdict}" for verdict, count in sorted(verdicts.items()))
     ratio = f"  carve/peer = {seconds / peer_s:.2f}" if peer_s else ""
@@ -52,7 +52,7 @@ def report(name: str, nodes: int, results: list[CheckResult], seconds: float, pe
           flush=True)
     for result in results:
         if result.seconds > 0.5 or name.startswith(("binary", "random")):
-            print(f"    {result.property.name:<28} {result.verdict.name:<12} {result.seconds:7.2f} s  {result.engine}",
+            print(f"    {result.property.name:<28} {result.label:<12} {result.seconds:7.2f} s  {result.engine}",
                   flush=True)
 
 

@@ -1,5 +1,6 @@
 # What `carve verify` must conclude about every shipped tree (checked by .ci/verify_trees).
-# Verdicts: PROVED, VIOLATED, HOLDS_UP_TO, UNKNOWN; `exit` is carve verify's exit code.
+# Verdicts: PROVED, VIOLATED, HOLDS_UP_TO, UNKNOWN (a reachable property: REACHABLE or
+# UNREACHABLE); `exit` is carve verify's exit code.
 - tree: trees/fetch_bottle.xml
   properties: properties/fetch_bottle.yaml
   exit: 0
@@ -9,7 +10,7 @@
     gripper_and_flag_agree: PROVED
     grasp_ends_soon: PROVED
     held_or_help: PROVED
-    mission_can_succeed: PROVED
+    mission_can_succeed: REACHABLE
     ends_within_46_ticks: PROVED
     resource_exclusion: PROVED
     contract_preconditions: PROVED

@@ -4,11 +4,16 @@ A report takes the :class:`~carve.check.verdict.CheckResult` of every property a
 tree they are about. SARIF has one rule per property, each result located at the XML
 line of the node a violation concerns (else the property's YAML line), and the trace as
 a code flow through the tree's lines; JUnit has one test case per property.
+
+A ``reachable`` property's verdict is shown as REACHABLE (with its witness) or
+UNREACHABLE, in every format (SARIF: the result's ``properties.verdict``); for the exit
+code and the pass/fail of SARIF and JUnit they are a pass and a failure.
 """
 
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from typing import Any, Sequence
 from xml.sax.saxutils import escape, quoteattr
 
@@ -28,17 +33,21 @@ def passed(result: CheckResult, allow_bounded: bool = False) -> bool:
 
 
 def exit_code(results: Sequence[CheckResult], allow_bounded: bool = False) -> int:
-    """0 all proved (or bounded where allowed), 1 some property violated, 3 unknown/unproved."""
+    """0 all proved or reached (or bounded where allowed), 1 some property violated or
+    unreachable, 3 unknown/unproved."""
     if any(r.verdict is Verdict.VIOLATED for r in results):
         return 1
     return 0 if all(passed(r, allow_bounded) for r in results) else 3
 
 
 def summary_line(result: CheckResult) -> str:
-    verdict = result.verdict.name.replace("_", " ")
+    """One property's line: the verdict (REACHABLE/UNREACHABLE for a ``reachable``
+    property), its name, the tick of the counterexample's violation or the witness's end."""
+    verdict = result.label.replace("_", " ")
     if result.verdict is Verdict.HOLDS_UP_TO:
         verdict = f"HOLDS UP TO {result.bound} TICKS"
-    where = f" at tick {result.trace.steps[-1].tick}" if result.verdict is Verdict.VIOLATED and result.trace else ""
+    shows_tick = result.verdict is Verdict.VIOLATED or result.label == "REACHABLE"
+    where = f" at tick {result.trace.steps[-1].tick}" if shows_tick and result.trace and result.trace.steps else ""
     detail = f" ({result.reason})" if result.reason and result.verdict is not Verdict.PROVED else ""
     return f"{verdict:<10} {result.property.name}{where}  [{result.engine}, {result.seconds:.2f} s]{detail}"
 
@@ -50,8 +59,10 @@ def to_text(results: Sequence[CheckResult], tree: Tree) -> str:
         if result.trace is None or not result.trace.steps:
             continue
         kind = "witness" if result.verdict is Verdict.PROVED else "counterexample"
+        # a witness's file keeps the verdict 'proved' (carve replay reads it); shown, it is reached
+        trace = replace(result.trace, verdict="reachable") if result.label == "REACHABLE" else result.trace
         lines += ["", f"{kind} for {result.property.name}: {result.property.description}".rstrip(": "),
-                  render_text(result.trace, tree)]
+                  render_text(trace, tree)]
     return "\n".join(lines)
 
 
@@ -107,6 +118,7 @@ def to_sarif(results: Sequence[CheckResult], lints: Sequence[Lint] = ()) -> dict
         entry: dict[str, Any] = {
             "ruleId": result.property.name, "ruleIndex": index, "level": level, "kind": kind,
             "message": {"text": summary_line(result)},
+            "properties": {"verdict": result.label},
             "locations": [_artifact(_violation_location(result) if result.verdict is Verdict.VIOLATED
                                     else result.property.location)],
         }
@@ -142,7 +154,7 @@ def to_junit(results: Sequence[CheckResult], tree: Tree, suite: str) -> str:
         out.append(head + ">")
         body = escape(render_text(result.trace, tree)) if result.trace is not None else ""
         if result.verdict is Verdict.VIOLATED:
-            out.append(f'      <failure type="VIOLATED" message={message}>{body}</failure>')
+            out.append(f'      <failure type="{result.label}" message={message}>{body}</failure>')
         elif result.verdict is Verdict.UNKNOWN:
             out.append(f'      <error type="UNKNOWN" message={message}/>')
         else:

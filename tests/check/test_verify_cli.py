@@ -17,7 +17,8 @@ SAFE = [str(ROOT / "trees/fetch_bottle.xml"), str(ROOT / "properties/fetch_bottl
 
 def test_verify_exits_0_when_every_property_is_proved(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["verify", *SAFE]) == 0
-    assert "PROVED     mission_can_succeed" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "PROVED     gripper_and_flag_agree" in out and "REACHABLE  mission_can_succeed at tick 3" in out
 
 
 def test_verify_exits_1_and_sarif_locates_the_violation_on_the_xml_line(capsys: pytest.CaptureFixture[str]) -> None:
@@ -136,3 +137,49 @@ def test_a_period_that_is_not_a_positive_integer_is_bad_input(
     assert exited.value.code == 2
     err = capsys.readouterr().err
     assert f"argument --period-ms: expected a positive integer number of milliseconds, found '{period}'" in err
+
+
+# --- reachable: REACHABLE with its witness, or UNREACHABLE ----------------------------------------
+
+
+def test_a_reached_property_prints_reachable_with_its_witness_and_passes(
+        timeout_tree: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["verify", *timeout_tree, "--property", "halted_at_tick_3", "--period-ms", "125"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("REACHABLE  halted_at_tick_3 at tick 3  [auto:explicit, ")
+    assert "witness for halted_at_tick_3" in out and "property halted_at_tick_3: reachable" in out
+    assert "PROVED" not in out
+
+
+@pytest.mark.parametrize("engine", ["auto", "explicit", "kind", "pdr"])
+def test_an_unreached_property_prints_unreachable_and_fails_on_every_engine(
+        engine: str, timeout_tree: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["verify", *timeout_tree, "--property", "halted_at_tick_3", "--engine", engine,
+                 "--timeout", "20"]) == 1
+    out = capsys.readouterr().out
+    assert out.startswith("UNREACHABLE halted_at_tick_3  [") and "(no reachable state satisfies the formula" in out
+    assert "VIOLATED" not in out
+
+
+def test_sarif_and_junit_say_reachable_and_unreachable(
+        timeout_tree: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["verify", *timeout_tree, "--engine", "explicit", "--format", "sarif"]) == 1
+    results = {r["ruleId"]: r for r in json.loads(capsys.readouterr().out)["runs"][0]["results"]}
+    unreached = results["halted_at_tick_3"]
+    assert unreached["properties"]["verdict"] == "UNREACHABLE" and unreached["kind"] == "fail"
+    assert unreached["message"]["text"].startswith("UNREACHABLE halted_at_tick_3")
+    assert results["not_halted_by_tick_5"]["properties"]["verdict"] == "VIOLATED"
+    assert main(["verify", *timeout_tree, "--engine", "explicit", "--format", "sarif", "--period-ms", "125"]) == 1
+    results = {r["ruleId"]: r for r in json.loads(capsys.readouterr().out)["runs"][0]["results"]}
+    reached = results["halted_at_tick_3"]
+    assert reached["properties"]["verdict"] == "REACHABLE" and reached["kind"] == "pass"
+    assert reached["message"]["text"].startswith("REACHABLE  halted_at_tick_3 at tick 3") and "codeFlows" in reached
+    assert main(["verify", *timeout_tree, "--engine", "explicit", "--format", "junit"]) == 1
+    suite = ET.fromstring(capsys.readouterr().out).find("testsuite")
+    assert suite is not None
+    cases = {case.get("name"): case for case in suite.iter("testcase")}
+    failure = cases["halted_at_tick_3"].find("failure")
+    assert failure is not None and failure.get("type") == "UNREACHABLE"
+    assert (failure.get("message") or "").startswith("UNREACHABLE halted_at_tick_3")
+    violated = cases["not_halted_by_tick_5"].find("failure")
+    assert violated is not None and violated.get("type") == "VIOLATED"
