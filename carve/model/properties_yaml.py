@@ -26,7 +26,9 @@ Schema (keys optional unless marked *required*)::
 
 Formulas are boolean expressions over world variables, blackboard entries, ``root``,
 ``tick``, the status names and the node observables of :mod:`carve.model.observables`
-(see :mod:`carve.model.properties` for their meaning). A node is named by its
+(see :mod:`carve.model.properties` for their meaning), typed with carve's types when the
+file is loaded (:mod:`carve.model.formula_types`: a formula is a bool, ``==`` compares
+values of one type, an enum only with its own values). A node is named by its
 instance name, uid or path, or by an alias under ``nodes:``; in a formula only names
 fit (a path or uid needs an alias). Loaded formulas name every observed node by uid.
 """
@@ -42,6 +44,7 @@ from carve.errors import CarveError
 from carve.model.contracts import BoundModel
 from carve.model.contracts_yaml import ExpressionScope, ExprText, bind, load_contracts, resolve_path
 from carve.model.expr import Binary, Call, Compare, Expr, Logical, Name, Ternary, Unary, ValueType
+from carve.model.formula_types import check_formula
 from carve.model.ir import Tree
 from carve.model.observables import OBSERVABLE_NAMES, PROPERTY_FUNCTIONS, ROOT, STATUS_VALUES, TICK, resolve_node
 from carve.model.properties import Fairness, Property, PropertyKind, PropertySet
@@ -138,6 +141,7 @@ class _Reader:
     def __init__(self, tree: Tree, bound: BoundModel, aliases: dict[str, int]) -> None:
         self.tree = tree
         self.aliases = aliases
+        self.world = bound.world
         statuses = tuple(STATUS_VALUES)
         self.scope = ExpressionScope.of(bound.world, PROPERTY_FUNCTIONS, extra_enums=statuses,
                                         extra_types={ROOT: ValueType.INT, TICK: ValueType.INT},
@@ -192,7 +196,9 @@ class _Reader:
                            found=describe(node))
         written = node.located()
         text = ExprText.plain(written, written.location)
-        return self.resolve(self.scope.condition(text, what), text)
+        expr = self.scope.condition(text, what)
+        check_formula(expr, text, self.world, what)
+        return self.resolve(expr, text)
 
     def resolve(self, expr: Expr, text: ExprText) -> Expr:
         """``expr`` with each observable's node argument replaced by its uid."""

@@ -183,3 +183,24 @@ def test_sarif_and_junit_say_reachable_and_unreachable(
     assert (failure.get("message") or "").startswith("UNREACHABLE halted_at_tick_3")
     violated = cases["not_halted_by_tick_5"].find("failure")
     assert violated is not None and violated.get("type") == "VIOLATED"
+
+
+# --- formulas are typed when the properties file is loaded ----------------------------------------
+
+
+@pytest.mark.parametrize(("formula", "message", "column"), [
+    ("invariant: bottle_held == 3", "error: the variable 'bottle_held' (a bool) is compared with '3' (an int)", 31),
+    ("never: bottle_held + 1 > robot_at",
+     "error: operator '+' needs numbers, found the variable 'bottle_held' (a bool)", 12),
+])
+def test_an_ill_typed_formula_is_bad_input_at_its_yaml_column_before_any_solving(
+        formula: str, message: str, column: int, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    props = tmp_path / "p.yaml"
+    props.write_text(f"contracts: [{ROOT / 'properties/fetch_bottle.contracts.yaml'}]\n"
+                     f"properties:\n  - name: p\n    {formula}\n")
+    assert main(["verify", SAFE[0], str(props), "--engine", "pdr"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    lines = captured.err.splitlines()
+    assert lines[0] == f"{props}:4:{column}: {message}"
+    assert lines[1] == f"        {formula}" and lines[2] == " " * (4 + column - 1) + "^"

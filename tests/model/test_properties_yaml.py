@@ -147,6 +147,116 @@ def test_a_status_compared_with_a_number_asks_for_a_status_name(tmp_path: Path,
     assert "compared with a literal" in error.message and error.choices is not None
 
 
+# --- carve's types: the formula is a bool, == compares values of one type ---------------------------
+
+
+def located(error: CarveError) -> tuple[int, int]:
+    assert error.location is not None
+    return error.location.line, error.location.column
+
+
+def test_a_bool_compared_with_an_int_is_refused_at_the_int(tmp_path: Path, fetch: tuple[Tree, BoundModel]) -> None:
+    error = error_of(tmp_path, fetch, "properties:\n  - name: p\n    invariant: bottle_held == 3\n")
+    assert error.message == "the variable 'bottle_held' (a bool) is compared with '3' (an int)"
+    assert located(error) == (4, 31) and error.expected == "true, false or another condition"
+    assert str(error).splitlines()[1:3] == ["        invariant: bottle_held == 3",
+                                            "                                  ^"]
+
+
+def test_arithmetic_on_a_bool_is_refused_at_the_bool(tmp_path: Path, fetch: tuple[Tree, BoundModel]) -> None:
+    error = error_of(tmp_path, fetch, "properties:\n  - name: p\n    never: bottle_held + 1 > robot_at\n")
+    assert error.message == "operator '+' needs numbers, found the variable 'bottle_held' (a bool)"
+    assert located(error) == (4, 12)
+
+
+def test_an_enum_compared_with_a_number_is_refused(tmp_path: Path, fetch: tuple[Tree, BoundModel]) -> None:
+    error = error_of(tmp_path, fetch, "properties:\n  - name: p\n    never: tick + 1 > robot_at\n")
+    assert error.message == ("'tick + 1' (an int) is compared with the variable 'robot_at' (an enum of home, "
+                             "kitchen, table)")
+    assert located(error) == (4, 23)
+
+
+def test_an_enum_is_not_ordered(tmp_path: Path, fetch: tuple[Tree, BoundModel]) -> None:
+    error = error_of(tmp_path, fetch, "properties:\n  - name: p\n    never: robot_at > home\n")
+    assert error.message.startswith("operator '>' orders numbers, found the variable 'robot_at'")
+    assert located(error) == (4, 12) and error.expected == "== or != to compare it"
+
+
+def test_a_bool_is_not_ordered(tmp_path: Path, fetch: tuple[Tree, BoundModel]) -> None:
+    error = error_of(tmp_path, fetch, "properties:\n  - name: p\n    never: help_asked >= false\n")
+    assert error.message.startswith("operator '>=' orders numbers, found the variable 'help_asked' (a bool)")
+
+
+@pytest.mark.parametrize(("formula", "message", "column"), [
+    ("ticked(go_kitchen) == 1", "'ticked(go_kitchen)' (a bool) is compared with '1' (an int)", 38),
+    ("status(go_kitchen) == bottle_held",
+     "'status(go_kitchen)' (a status) is compared with the variable 'bottle_held' (a bool)", 38),
+    ("tick == SUCCESS", "'tick' (an int) is compared with 'SUCCESS' (a status name)", 24),
+    ("root == true", "'root' is compared with a literal; compare it with one of its names", 24),
+    ("bottle_held == robot_at", "the variable 'bottle_held' (a bool) is compared with the variable 'robot_at' "
+                                "(an enum of home, kitchen, table)", 31),
+])
+def test_observables_have_their_types(tmp_path: Path, fetch: tuple[Tree, BoundModel], formula: str, message: str,
+                                      column: int) -> None:
+    error = error_of(tmp_path, fetch, f"properties:\n  - name: p\n    reachable: {formula}\n")
+    assert error.message == message and located(error) == (4, column)
+
+
+def test_a_status_comparison_lists_the_status_names(tmp_path: Path, fetch: tuple[Tree, BoundModel]) -> None:
+    error = error_of(tmp_path, fetch, "properties:\n  - name: p\n    never: status(go_kitchen) == help_asked\n")
+    assert error.choices == ("FAILURE", "IDLE", "RUNNING", "SKIPPED", "SUCCESS")
+
+
+def test_a_name_that_is_not_among_the_enum_s_values_lists_them(tmp_path: Path,
+                                                                fetch: tuple[Tree, BoundModel]) -> None:
+    error = error_of(tmp_path, fetch, "properties:\n  - name: p\n"
+                                      "    invariant: \"holding == (bottle_held ? right_arm : kitchen)\"\n")
+    assert error.message.startswith("'kitchen' is not a value of the variable 'holding'")
+    assert error.choices == ("left_arm", "nothing", "right_arm") and located(error) == (4, 55)
+
+
+def test_the_branches_of_a_conditional_have_one_type(tmp_path: Path, fetch: tuple[Tree, BoundModel]) -> None:
+    error = error_of(tmp_path, fetch, "properties:\n  - name: p\n    invariant: \"(help_asked ? 1 : home) == 1\"\n")
+    assert error.message == "the branches of '?:' differ: '1' (an int) and 'home' (an enum value)"
+
+
+@pytest.mark.parametrize(("body", "where"), [
+    ("eventually: tick && bottle_held", "operator '&&' needs conditions on both sides, found 'tick' (an int)"),
+    ("response: {whenever: help_asked == 1, eventually: bottle_held}", "is compared with '1' (an int)"),
+    ("response: {whenever: help_asked, eventually: robot_at == 2}", "compared with a literal"),
+    ("precedence: {no: bottle_held, before: \"!tick\"}", "operator '!' needs a condition, found 'tick' (an int)"),
+    ("precedence: {no: root == 1, before: bottle_held}", "compared with a literal"),
+    ("eventually: bottle_held\n    fairness: [{infinitely_often: status(go_kitchen) == help_asked}]",
+     "'status(go_kitchen)' (a status) is compared with the variable 'help_asked' (a bool)"),
+])
+def test_every_formula_of_every_kind_is_typed(tmp_path: Path, fetch: tuple[Tree, BoundModel], body: str,
+                                             where: str) -> None:
+    error = error_of(tmp_path, fetch, f"properties:\n  - name: p\n    {body}\n")
+    assert where in error.message and error.location is not None and error.location.line >= 4
+
+
+def test_int_variables_and_tick_are_numbers(tmp_path: Path) -> None:
+    tree = load_tree_string('<root BTCPP_format="4"><BehaviorTree ID="M"><Count name="count"/></BehaviorTree>'
+                            '</root>', str(tmp_path / "t.xml"))
+    (tmp_path / "c.yaml").write_text(textwrap.dedent("""\
+        world:
+          n: {type: int, min: 0, max: 3, initial: 0}
+          done: {type: bool, initial: false}
+        contracts:
+          Count: {kind: action, running: false, outcomes: [{status: SUCCESS, effects: {n: "min(n + 1, 3)"}}]}
+        """))
+    bound = bind(tree, load_contracts(tmp_path / "c.yaml"))
+    path = tmp_path / "p.yaml"
+    path.write_text("contracts: [c.yaml]\nproperties:\n"
+                    "  - {name: ok, invariant: \"n * 2 + tick >= min(n, 1) && (done ? n : 0) <= 3 && -n <= 0\"}\n")
+    assert load_properties(path, tree, bound).properties[0].formula is not None
+    path.write_text("contracts: [c.yaml]\nproperties:\n  - {name: p, invariant: n == done}\n")
+    with pytest.raises(CarveError) as caught:
+        load_properties(path, tree, bound)
+    assert caught.value.message == "the variable 'n' (an int from 0 to 3) is compared with the variable 'done' (a bool)"
+    assert caught.value.expected == "a number, an int variable or tick"
+
+
 def test_an_observable_argument_must_be_a_name(tmp_path: Path, fetch: tuple[Tree, BoundModel]) -> None:
     error = error_of(tmp_path, fetch, "properties:\n  - name: p\n    never: running(8)\n")
     assert "must be names" in error.message
