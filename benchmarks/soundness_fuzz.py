@@ -1,0 +1,140 @@
+"""Soundness fuzzing: random closed systems, concrete runs as ground truth, every engine held to them.
+
+Each case is a random tree with contracts, world and properties
+(``tests/check/fuzz/generate.py``); concrete runs on the runtime core establish facts
+(a safety property violated at tick k, a reachable formula reached, a tick that never
+returns while an obligation is owed, a fair loop that keeps one owed), and every engine's
+verdict is compared with them, with the other engines' and with its own counterexample's
+replay (``tests/check/fuzz/oracle.py``). Cases with findings are saved (the inputs, the
+concrete run as a trace ``carve replay`` reads, FINDINGS.txt) under ``--out``.
+
+    python benchmarks/soundness_fuzz.py --cases 200 [--seed 1] [--engines explicit,auto]
+        [--timeout 2] [--runs 40] [--ticks 60] [--out /tmp/fuzz_findings] [--known]
+        [--max-seconds 1400]
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import random
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from tests.check.fuzz.campaign import CaseReport, RunPlan, check_case, describe, save_case  # noqa: E402
+from tests.check.fuzz.draw import RandomDraw  # noqa: E402
+from tests.check.fuzz.generate import generate  # noqa: E402
+from tests.check.fuzz.known import KNOWN_CASES  # noqa: E402
+from tests.check.fuzz.oracle import ENGINES  # noqa: E402
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cases", type=int, default=100, help="random cases (default 100)")
+    parser.add_argument("--seed", type=int, default=1, help="case i is generated from seed * 1_000_000 + i")
+    parser.add_argument("--first", type=int, default=0, help="the first case index (to resume a campaign)")
+    parser.add_argument("--engines", default=",".join(ENGINES), help=f"comma-separated (default {','.join(ENGINES)})")
+    parser.add_argument("--timeout", type=float, default=2.0, help="time limit per property and engine [s]")
+    parser.add_argument("--runs", type=int, default=40, help="concrete runs per case (default 40)")
+    parser.add_argument("--ticks", type=int, default=60, help="root ticks per concrete run (default 60)")
+    parser.add_argument("--out", default="/tmp/fuzz_findings", help="where cases with findings are saved")
+    parser.add_argument("--known", action="store_true", help="also run the known seed cases first")
+    parser.add_argument("--max-seconds", type=float, default=None, help="stop starting cases after this long")
+    parser.add_argument("--quiet", action="store_true", help="no line per case with findings")
+    args = parser.parse_args()
+    engines = [e for e in args.engines.split(",") if e]
+    out = Path(args.out)
+    plan = RunPlan(runs=args.runs, ticks=args.ticks)
+    started = time.monotonic()
+
+    cases = 0
+    properties = 0
+    facts = 0
+    invalid = collections.Counter[str]()
+    per_engine = collections.Counter[str]()
+    per_kind = collections.Counter[tuple[str, str]]()  # (engine, contradiction kind)
+    per_prop_kind = collections.Counter[tuple[str, str]]()  # (engine, property kind)
+    verdicts = collections.Counter[tuple[str, str]]()  # (engine, label)
+    crashes = collections.Counter[tuple[str, str]]()
+    model_rejections = 0
+    runtime_rejections = collections.Counter[str]()
+    saved: list[Path] = []
+    engine_seconds = collections.Counter[str]()
+
+    jobs: list[tuple[str, object]] = []
+    if args.known:
+        jobs.extend((f"known_{name}", files) for name, (files, _) in KNOWN_CASES.items())
+    jobs.extend((f"s{args.seed}_c{i}", None) for i in range(args.first, args.first + args.cases))
+    with tempfile.TemporaryDirectory(prefix="soundness_fuzz_") as scratch:
+        for label, known in jobs:
+            if args.max_seconds is not None and time.monotonic() - started > args.max_seconds:
+                print(f"time limit: stopped after {cases} cases", flush=True)
+                break
+            if known is None:
+                index = int(label.rsplit("_c", 1)[1])
+                files = generate(RandomDraw(random.Random(args.seed * 1_000_000 + index)), label)
+            else:
+                files = known  # type: ignore[assignment]
+            report: CaseReport = check_case(files, engines, args.timeout, plan, seed=hash(label) % 10_000,
+                                            workdir=Path(scratch))
+            cases += 1
+            if report.invalid:
+                invalid[report.invalid[:120]] += 1
+            properties += len(report.properties)
+            facts += len(report.facts)
+            for engine, answers in report.verdicts.items():
+                for verdict in answers.values():
+                    verdicts[(engine, verdict.label)] += 1
+                    engine_seconds[engine] += verdict.seconds
+            for c in report.contradictions:
+                per_engine[c.engine] += 1
+                per_kind[(c.engine, c.kind)] += 1
+                per_prop_kind[(c.engine, report.kinds.get(c.prop, "?"))] += 1
+            for crash in report.crashes:
+                crashes[(crash.engine, crash.error[:100])] += 1
+            model_rejections += len(report.model_rejections)
+            for engine, _, _ in report.runtime_rejections:
+                runtime_rejections[engine] += 1
+            if report.findings:
+                folder = save_case(report, out / label)
+                saved.append(folder)
+                if not args.quiet:
+                    print(f"--- {label} -> {folder}\n{describe(report)}", flush=True)
+            if report.loaded is not None:
+                shutil.rmtree(report.loaded.directory, ignore_errors=True)
+            if cases % 25 == 0:
+                print(f"[{cases} cases, {properties} properties, {sum(per_engine.values())} contradictions, "
+                      f"{time.monotonic() - started:.0f} s]", flush=True)
+
+    elapsed = time.monotonic() - started
+    print()
+    print(f"cases: {cases} ({sum(invalid.values())} did not load), properties: {properties}, "
+          f"concrete facts: {facts}, time: {elapsed:.0f} s")
+    print(f"engines: {', '.join(engines)}, timeout {args.timeout} s, {args.runs} runs of {args.ticks} ticks per case")
+    for engine in engines:
+        labels = ", ".join(f"{label} {n}" for (e, label), n in sorted(verdicts.items()) if e == engine)
+        print(f"  {engine:8} contradictions: {per_engine[engine]:4}   ({labels}; {engine_seconds[engine]:.0f} s)")
+        for (e, kind), n in sorted(per_kind.items()):
+            if e == engine:
+                print(f"           {kind}: {n}")
+        for (e, kind), n in sorted(per_prop_kind.items()):
+            if e == engine:
+                print(f"           on {kind}: {n}")
+    print(f"crashes: {sum(crashes.values())}")
+    for (engine, error), n in crashes.most_common():
+        print(f"  {engine}: {n} x {error}")
+    print(f"concrete runs the model rejects: {model_rejections}")
+    print(f"counterexamples the runtime rejects: {dict(runtime_rejections)}")
+    for reason, n in invalid.most_common(5):
+        print(f"  did not load ({n}): {reason}")
+    print(f"saved {len(saved)} cases with findings under {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

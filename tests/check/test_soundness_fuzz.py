@@ -1,0 +1,159 @@
+"""No engine contradicts a concrete run: the falsification fuzzer (tests/check/fuzz/), bounded for CI.
+
+The ground truth is not carve's closed system but runs of the runtime core with leaves
+that answer as their contracts allow. A case that fails is saved (tree, contracts,
+properties, the concrete run as a trace) and the assertion says where; the benchmark
+``benchmarks/soundness_fuzz.py`` runs the same fuzzer on thousands of properties.
+
+The small tests first check the fuzzer's own pieces: that its leaves keep to their
+contracts, that its runs are runs of carve's model, and that it finds the known violations.
+"""
+
+from __future__ import annotations
+
+import random
+import tempfile
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, Phase, example, given, settings
+
+from tests.check.fuzz.campaign import RunPlan, check_case, describe, save_case
+from tests.check.fuzz.concrete import ConcreteSystem
+from tests.check.fuzz.draw import RandomDraw
+from tests.check.fuzz.evidence import ENDLESS, REACHED, VIOLATED, facts
+from tests.check.fuzz.files import SystemFiles, load
+from tests.check.fuzz.generate import CONTRACTS_FILE, generate, systems
+from tests.check.fuzz.known import KNOWN_CASES
+from tests.check.fuzz.traces import model_rejects, runtime_rejects
+from carve.check.system import System
+from carve.runtime.trace import LeafChoice
+
+FINDINGS = Path(tempfile.gettempdir()) / "fuzz_findings" / "ci"
+ENGINES = ("explicit", "auto", "bmc", "kind", "pdr")
+TIMEOUT_S = 0.75
+
+
+def _loaded(files: SystemFiles, tmp_path: Path) -> ConcreteSystem:
+    return ConcreteSystem(load(files, tmp_path))
+
+
+def _one_leaf(contract: str, leaf: str = '<Act name="act"/>', updates: str = "") -> SystemFiles:
+    xml = (f'<root BTCPP_format="4" main_tree_to_execute="Main"><BehaviorTree ID="Main">{leaf}</BehaviorTree>'
+           '<TreeNodesModel><Action ID="Act"/><Condition ID="Check"/></TreeNodesModel></root>')
+    world = "world:\n  w: {type: bool, initial: false}\n  k: {type: int, min: 0, max: 2, initial: 0}\n"
+    return SystemFiles(xml, world + updates + "contracts:\n" + contract,
+                       f"contracts: [{CONTRACTS_FILE}]\nproperties:\n  - name: p\n    invariant: true\n")
+
+
+# --- the fuzzer's leaves keep to their contracts -----------------------------------------------
+
+def test_a_leaf_answers_running_between_min_and_max_ticks_before_it_finishes(tmp_path: Path) -> None:
+    system = _loaded(_one_leaf("  Act:\n    kind: action\n    running: {min_ticks: 2, max_ticks: 3}\n"
+                               "    outcomes: [SUCCESS, FAILURE]\n"), tmp_path)
+    lengths = set()
+    for seed in range(60):
+        running = 0
+        for record in system.run(seed, 30).ticks:
+            (choice,) = record.leaves
+            if choice.outcome == "R":
+                running += 1
+            else:
+                lengths.add(running)
+                running = 0
+    assert lengths == {2, 3}
+
+
+def test_an_outcome_is_taken_only_when_its_guard_holds_on_the_world_the_environment_left(tmp_path: Path) -> None:
+    files = _one_leaf("  Act:\n    kind: action\n    running: false\n    outcomes:\n"
+                      "      - {status: SUCCESS, when: w}\n      - {status: FAILURE, when: '!w', effects: {k: 'any_of(1, 2)'}}\n",
+                      updates="environment:\n  - {name: flip, set: {w: '!w'}, always: false}\n")
+    system = _loaded(files, tmp_path)
+    seen = set()
+    for seed in range(20):
+        run = system.run(seed, 20)
+        for record in run.ticks:
+            world = run.snapshots[record.tick].world
+            (choice,) = record.leaves
+            seen.add((choice.outcome, world["w"]))
+            if choice.outcome == "F":
+                assert choice.index == 1 and choice.picks == (world["k"],) and world["k"] in (1, 2)
+    assert seen == {("S", True), ("F", False)}
+
+
+def test_a_condition_with_returns_answers_it_and_a_halted_leaf_applies_on_halt(tmp_path: Path) -> None:
+    contract = ("  Check:\n    kind: condition\n    returns: '!w'\n"
+                "  Act:\n    kind: action\n    running: true\n    outcomes: [SUCCESS]\n    on_halt: {k: 2}\n")
+    tree = '<ReactiveSequence><Check name="check"/><Act name="act"/></ReactiveSequence>'
+    files = _one_leaf(contract, tree, updates="environment:\n  - {name: flip, set: {w: '!w'}, always: false}\n")
+    system = _loaded(files, tmp_path)
+    halts = 0
+    for seed in range(20):
+        run = system.run(seed, 20)
+        for record in run.ticks:
+            world = run.snapshots[record.tick].world
+            check = record.leaves[0]
+            assert check == LeafChoice(check.uid, "F" if world["w"] else "S", None, ())
+            if any(c.outcome == "H" for c in record.leaves):
+                halts += 1
+                assert world["k"] == 2
+    assert halts > 0
+
+
+def test_random_runs_are_runs_of_carves_model_and_their_counterexamples_runs_of_the_fuzzer(tmp_path: Path) -> None:
+    """Both directions on random systems: the model admits every concrete run tick for tick,
+    and the fuzzer's runtime admits every explicit counterexample (a cross-check of the
+    fuzzer's reading of the contracts against carve's)."""
+    from carve.check.explicit import check_all
+    from carve.check.verdict import Verdict
+
+    for case in range(12):
+        files = generate(RandomDraw(random.Random(7_000 + case)), f"c{case}")
+        loaded = load(files, tmp_path / f"c{case}")
+        system = ConcreteSystem(loaded)
+        model = System(loaded.tree, loaded.bound, files.mode, files.period_ms)
+        for seed in range(6):
+            run = system.run(seed, 40, sticky=seed % 2 == 1)
+            assert model_rejects(model, run) is None, f"case {case} run {seed}: {model_rejects(model, run)}"
+        for result in check_all(model, loaded.properties.properties, timeout_s=2.0):
+            if result.verdict is Verdict.VIOLATED and result.trace is not None and result.trace.steps:
+                problem = runtime_rejects(system, result.trace, result.property)
+                assert problem is None, f"case {case}, {result.property.name}: {problem}"
+
+
+# --- the concrete runs find the known violations ----------------------------------------------
+
+@pytest.mark.parametrize("name", sorted(KNOWN_CASES))
+def test_the_concrete_runs_establish_the_known_violations(name: str, tmp_path: Path) -> None:
+    files, prop = KNOWN_CASES[name]
+    loaded = load(files, tmp_path)
+    system = ConcreteSystem(loaded)
+    found = {}
+    for seed in range(40):
+        for fact in facts(system, system.run(seed, 60, sticky=seed % 2 == 1), loaded.properties.properties):
+            if fact.prop not in found or fact.tick < found[fact.prop].tick:
+                found[fact.prop] = fact
+    expected = {"rate_controller_fires_again": (VIOLATED, 12), "tick_arithmetic": (VIOLATED, 9),
+                "endless_retry": (ENDLESS, 1)}[name]
+    assert (found[prop].kind, found[prop].tick) == expected
+    if name == "tick_arithmetic":
+        assert (found["tick_reaches_product"].kind, found["tick_reaches_product"].tick) == (REACHED, 10)
+
+
+# --- the fuzzer itself ---------------------------------------------------------------------------
+
+@pytest.mark.slow
+@settings(max_examples=6, deadline=None, phases=(Phase.explicit, Phase.generate),
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@example(KNOWN_CASES["rate_controller_fires_again"][0])
+@example(KNOWN_CASES["tick_arithmetic"][0])
+@example(KNOWN_CASES["endless_retry"][0])
+@given(systems())
+def test_no_engine_contradicts_a_concrete_run_another_engine_or_its_own_counterexample(files: SystemFiles) -> None:
+    with tempfile.TemporaryDirectory() as scratch:
+        report = check_case(files, ENGINES, TIMEOUT_S, RunPlan(runs=24, ticks=50, long_runs=2, long_ticks=120),
+                            workdir=Path(scratch))
+        assert not report.invalid, f"the generated system does not load: {report.invalid}\n{files.xml}"
+        if report.findings:
+            folder = save_case(report, FINDINGS / (files.label or f"case_{abs(hash(files.xml)) % 10**8}"))
+            pytest.fail(f"{describe(report)}\n\nfiles to reproduce: {folder}")
