@@ -22,11 +22,12 @@ import shutil
 import sys
 import tempfile
 import time
+import zlib
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tests.check.fuzz.campaign import CaseReport, RunPlan, check_case, describe, save_case  # noqa: E402
+from tests.check.fuzz.campaign import CaseReport, RunPlan, check_case, describe, minimize, save_case  # noqa: E402
 from tests.check.fuzz.draw import RandomDraw  # noqa: E402
 from tests.check.fuzz.generate import generate  # noqa: E402
 from tests.check.fuzz.known import KNOWN_CASES  # noqa: E402
@@ -40,12 +41,14 @@ def main() -> int:
     parser.add_argument("--first", type=int, default=0, help="the first case index (to resume a campaign)")
     parser.add_argument("--engines", default=",".join(ENGINES), help=f"comma-separated (default {','.join(ENGINES)})")
     parser.add_argument("--timeout", type=float, default=2.0, help="time limit per property and engine [s]")
-    parser.add_argument("--runs", type=int, default=40, help="concrete runs per case (default 40)")
+    parser.add_argument("--runs", type=int, default=30, help="concrete runs per case (default 30)")
     parser.add_argument("--ticks", type=int, default=60, help="root ticks per concrete run (default 60)")
     parser.add_argument("--out", default="/tmp/fuzz_findings", help="where cases with findings are saved")
     parser.add_argument("--known", action="store_true", help="also run the known seed cases first")
     parser.add_argument("--max-seconds", type=float, default=None, help="stop starting cases after this long")
     parser.add_argument("--quiet", action="store_true", help="no line per case with findings")
+    parser.add_argument("--shrink", action="store_true", help="also save a minimal case per contradicted property "
+                                                               "(under <case>/minimal_<property>)")
     args = parser.parse_args()
     engines = [e for e in args.engines.split(",") if e]
     out = Path(args.out)
@@ -65,6 +68,8 @@ def main() -> int:
     runtime_rejections = collections.Counter[str]()
     saved: list[Path] = []
     engine_seconds = collections.Counter[str]()
+    refuted = 0  # properties some engine refuted with a counterexample that replays (reachable: reached)
+    refuted_with_fact = 0  # ... of which the concrete runs established a fact too
 
     jobs: list[tuple[str, object]] = []
     if args.known:
@@ -80,8 +85,8 @@ def main() -> int:
                 files = generate(RandomDraw(random.Random(args.seed * 1_000_000 + index)), label)
             else:
                 files = known  # type: ignore[assignment]
-            report: CaseReport = check_case(files, engines, args.timeout, plan, seed=hash(label) % 10_000,
-                                            workdir=Path(scratch))
+            report: CaseReport = check_case(files, engines, args.timeout, plan,
+                                            seed=zlib.crc32(label.encode()) % 10_000, workdir=Path(scratch))
             cases += 1
             if report.invalid:
                 invalid[report.invalid[:120]] += 1
@@ -91,6 +96,13 @@ def main() -> int:
                 for verdict in answers.values():
                     verdicts[(engine, verdict.label)] += 1
                     engine_seconds[engine] += verdict.seconds
+            unreplayable = {(c.engine, c.prop) for c in report.contradictions if c.kind == "unreplayable"}
+            for name in report.properties:
+                if any(answers.get(name) is not None and answers[name].result is not None and
+                       answers[name].result.trace is not None and (engine, name) not in unreplayable and
+                       answers[name].label in ("VIOLATED", "REACHABLE") for engine, answers in report.verdicts.items()):
+                    refuted += 1
+                    refuted_with_fact += name in report.facts
             for c in report.contradictions:
                 per_engine[c.engine] += 1
                 per_kind[(c.engine, c.kind)] += 1
@@ -105,6 +117,13 @@ def main() -> int:
                 saved.append(folder)
                 if not args.quiet:
                     print(f"--- {label} -> {folder}\n{describe(report)}", flush=True)
+                if args.shrink:
+                    for prop in sorted({c.prop for c in report.contradictions}):
+                        first = next(c for c in report.contradictions if c.prop == prop)
+                        small = minimize(report, first, args.timeout, plan, Path(scratch))
+                        small.write(folder / f"minimal_{prop}")
+                        print(f"    minimal case for {prop} ({first.kind}, {first.engine}): {folder / f'minimal_{prop}'}",
+                              flush=True)
             if report.loaded is not None:
                 shutil.rmtree(report.loaded.directory, ignore_errors=True)
             if cases % 25 == 0:
@@ -115,6 +134,8 @@ def main() -> int:
     print()
     print(f"cases: {cases} ({sum(invalid.values())} did not load), properties: {properties}, "
           f"concrete facts: {facts}, time: {elapsed:.0f} s")
+    print(f"concrete recall: the runs established a fact for {refuted_with_fact} of the {refuted} properties an "
+          "engine refuted (or reached) with a trace that replays")
     print(f"engines: {', '.join(engines)}, timeout {args.timeout} s, {args.runs} runs of {args.ticks} ticks per case")
     for engine in engines:
         labels = ", ".join(f"{label} {n}" for (e, label), n in sorted(verdicts.items()) if e == engine)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import random
 import tempfile
+import zlib
 from pathlib import Path
 
 import pytest
@@ -155,5 +156,5 @@ def test_no_engine_contradicts_a_concrete_run_another_engine_or_its_own_countere
                             workdir=Path(scratch))
         assert not report.invalid, f"the generated system does not load: {report.invalid}\n{files.xml}"
         if report.findings:
-            folder = save_case(report, FINDINGS / (files.label or f"case_{abs(hash(files.xml)) % 10**8}"))
+            folder = save_case(report, FINDINGS / (files.label or f"case_{zlib.crc32(files.xml.encode())}"))
             pytest.fail(f"{describe(report)}\n\nfiles to reproduce: {folder}")

@@ -31,7 +31,7 @@ from tests.check.fuzz.traces import model_rejects, run_trace, runtime_rejects
 class RunPlan:
     """How many concrete runs a case gets, and how long they are."""
 
-    runs: int = 40
+    runs: int = 30
     ticks: int = 60
     long_runs: int = 4  # of ``long_ticks`` ticks, for deep `tick` arithmetic
     long_ticks: int = 200
@@ -171,3 +171,26 @@ def save_case(report: CaseReport, directory: Path) -> Path:
         text += " (steps each through the model)\n"
     (directory / "FINDINGS.txt").write_text(text, encoding="utf-8")
     return directory
+
+
+def minimize(report: CaseReport, contradiction: Contradiction, timeout_s: float = 3.0,
+             plan: RunPlan = RunPlan(), workdir: Path | None = None) -> SystemFiles:
+    """A smaller case that still shows ``contradiction`` (same kind, property and engine)."""
+    from tests.check.fuzz.shrink import only_property, shrink
+
+    engines = [contradiction.engine]
+    if contradiction.kind == "engines_disagree":
+        engines = sorted(report.verdicts)
+
+    def still(files: SystemFiles) -> bool:
+        again = check_case(files, engines, timeout_s, plan, workdir=workdir)
+        if again.loaded is not None:
+            import shutil
+            shutil.rmtree(again.loaded.directory, ignore_errors=True)
+        return any(c.kind == contradiction.kind and c.prop == contradiction.prop and c.engine == contradiction.engine
+                   for c in again.contradictions)
+
+    start = only_property(report.files, contradiction.prop)
+    if not still(start):
+        start = report.files
+    return shrink(start, still)

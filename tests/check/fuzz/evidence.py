@@ -136,10 +136,13 @@ def _fact(system: ConcreteSystem, run: ConcreteRun, prop: Property, views: Seque
     monitor = monitor_for(prop)
     memories: list[object] = []
     statuses: list[MonitorStatus] = []
+    final = MonitorStatus.SATISFIED if prop.kind is PropertyKind.REACHABLE else MonitorStatus.VIOLATED
     for i, view in enumerate(views):
         memory = monitor.initial(view) if i == 0 else monitor.step(memories[-1], view)
         memories.append(memory)
         statuses.append(monitor.status(memory))
+        if statuses[-1] is final and not is_liveness(prop):
+            break  # nothing later is earlier
     if prop.kind is PropertyKind.REACHABLE:
         first = next((i for i, s in enumerate(statuses) if s is MonitorStatus.SATISFIED), None)
         return Fact(prop.name, REACHED, first, run.seed) if first is not None else None
@@ -149,6 +152,8 @@ def _fact(system: ConcreteSystem, run: ConcreteRun, prop: Property, views: Seque
         candidates.append(Fact(prop.name, VIOLATED, first, run.seed))
     never_returns = getattr(monitor, "never_returns", None)
     for tick in run.endless:
+        if tick - 1 >= len(statuses):
+            break
         before = statuses[tick - 1]
         after = monitor.status(never_returns(memories[tick - 1])) if never_returns is not None else before
         if after is MonitorStatus.VIOLATED and before is not MonitorStatus.VIOLATED:

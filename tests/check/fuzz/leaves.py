@@ -240,8 +240,11 @@ class ContractLeaves:
             if not self.evaluator.truth(contract.requires, self.env()):
                 self.violations.append(uid)
         options = self.options(uid, node.category, count)
-        situation = (before, count, tuple(sorted(self.world.items())), tuple(sorted(self.machine.blackboard.items())),
-                     tuple(self.machine.status), tuple(self.machine.memory))
+        situation: Hashable = None
+        if getattr(self.policy, "sticky", False):  # only sticky choices need to know the moment
+            situation = (before, count, tuple(sorted(self.world.items())),
+                         tuple(sorted(self.machine.blackboard.items())), tuple(self.machine.status),
+                         tuple(self.machine.memory))
         option = options[self.policy.leaf(uid, options, situation)]
         picks: tuple[Value, ...] = ()
         if option.outcome is not None:
