@@ -43,7 +43,8 @@ import networkx as nx  # type: ignore[import-untyped, unused-ignore]
 
 from carve.runtime.property_monitors import Monitor, MonitorStatus, monitor_for
 from carve.check.replay import make_trace, violation_detail
-from carve.check.system import Choices, Observed, StateView, System, SystemState, tick_cap_for
+from carve.check.system import Choices, Observed, StateView, System, SystemState
+from carve.check.tick_bound import UnboundedTick, model_tick_cap
 from carve.check.verdict import CheckResult, Verdict
 from carve.errors import CarveError
 from carve.model.expr import Expr
@@ -219,7 +220,12 @@ Predicate = Callable[[Node], bool]
 
 
 def _holds(graph: ExplicitGraph, formula: Expr) -> Predicate:
-    return lambda node: graph.view(node[0]).holds(formula)
+    """A fairness formula: a tick that never returns reads none, and is never excluded by one."""
+    def holds(node: Node) -> bool:
+        view = graph.view(node[0])
+        return view.diverged or view.holds(formula)
+
+    return holds
 
 
 def _ticked(graph: ExplicitGraph, uid: int) -> Predicate:
@@ -372,6 +378,11 @@ def _check_liveness(graph: ExplicitGraph, prop: Property, monitor: Monitor) -> t
     if best is None:
         return Verdict.PROVED, None, "no reachable fair loop keeps the property pending"
     path = best
+    if path[-1][0].observation.diverged:  # the loop is a tick that never returns
+        path = path[:loop_start + 1]
+        trace = _trace(graph, prop, path, Verdict.VIOLATED)
+        return Verdict.VIOLATED, trace, f"tick {loop_start} never returns (its passes repeat forever) while " \
+                                        "the property is pending"
     trace = _trace(graph, prop, path, Verdict.VIOLATED, loop_start)
     return Verdict.VIOLATED, trace, f"a fair loop from tick {loop_start} to tick {len(path) - 1} keeps it pending"
 
@@ -418,8 +429,12 @@ def _check(graph: ExplicitGraph, prop: Property) -> CheckResult:
 def check_explicit(system: System, prop: Property, *, timeout_s: float = DEFAULT_TIMEOUT_S,
                    max_states: int = DEFAULT_MAX_STATES, graph: ExplicitGraph | None = None) -> CheckResult:
     """Decide ``prop`` on ``system`` by exploring its states (reusing ``graph`` if given: its
-    system must keep what ``prop`` observes). States keep only what ``prop`` observes."""
-    needed = tick_cap_for([prop])
+    system must keep what ``prop`` observes). States keep only what ``prop`` observes.
+    UNKNOWN when ``tick`` cannot be saturated for ``prop`` (:mod:`carve.check.tick_bound`)."""
+    try:
+        needed = model_tick_cap(system.tree, system.bound, [prop])
+    except UnboundedTick as unbounded:
+        return CheckResult(prop, Verdict.UNKNOWN, ENGINE, None, None, str(unbounded), 0.0, None)
     if graph is None or graph.system.tick_cap < needed:
         observed = Observed.by(system.tree, [prop])
         graph = ExplicitGraph(system.with_tick_cap(max(system.tick_cap, needed)).with_observed(observed), max_states)
@@ -443,7 +458,11 @@ def check_all(system: System, props: Sequence[Property], *, timeout_s: float = D
     graphs: dict[int, ExplicitGraph] = {}
     results = []
     for prop in props:
-        cap = max(system.tick_cap, tick_cap_for([prop]))
+        try:
+            cap = max(system.tick_cap, model_tick_cap(system.tree, system.bound, [prop]))
+        except UnboundedTick as unbounded:
+            results.append(CheckResult(prop, Verdict.UNKNOWN, ENGINE, None, None, str(unbounded), 0.0, None))
+            continue
         graph = graphs.get(cap)
         if graph is None:
             graph = graphs[cap] = ExplicitGraph(system.with_tick_cap(cap).with_observed(observed), max_states,

@@ -10,7 +10,9 @@ consecution, safety) before a proof is reported, and a failed check is an UNKNOW
 the reason. ``Err`` derivable (SAT) comes with a derivation, from which the states of
 the counterexample are read; the caller replays them on the concrete system before
 reporting a violation. Spacer's inlining transformations are off (see
-:mod:`carve.check.solver`).
+:mod:`carve.check.solver`). Spacer runs in a child process killed at the deadline
+(:func:`~carve.check.solver.in_child`: it does not always heed z3's interrupt), which
+answers in plain values: the counterexample's states, or the invariant as SMT-LIB text.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ import z3  # type: ignore[import-untyped]
 
 from carve.check.bmc import End, Outcome, Path, StateValues, decode_values
 from carve.check.kinduction import houdini
-from carve.check.solver import Answer, Deadline, is_valid, new_fixedpoint, query
+from carve.check.solver import Answer, ChildFailed, Deadline, in_child, is_valid, new_fixedpoint, query
 from carve.translate.ts import TransitionSystem
 
 
@@ -47,6 +49,49 @@ def pdr(ts: TransitionSystem, *, deadline: Deadline | None = None, target: bool 
     if lemmas is None:
         lemmas = houdini(ts, ts.candidates, deadline)
     strengthening = z3.And(*lemmas) if lemmas else z3.BoolVal(True)
+    try:
+        answer = in_child(lambda: _spacer(ts, strengthening, target, deadline), deadline)
+    except ChildFailed as failed:
+        return Outcome(Answer.UNKNOWN, None, 0, f"Spacer failed: {failed}"), None
+    if answer is None:
+        return Outcome(Answer.UNKNOWN, None, 0, "Spacer: timeout"), None
+    if answer.answer is Answer.UNKNOWN:
+        return Outcome(Answer.UNKNOWN, None, 0, answer.reason), None
+    if answer.answer is Answer.SAT:
+        states = list(answer.states)
+        end = _classify(ts, states[-1])
+        path = Path(states, [], end, None, "", [decode_values(ts, s) for s in states])
+        return Outcome(Answer.SAT, path, len(states) - 1), None
+    # UNSAT: an invariant. Check it independently before trusting it.
+    cur = ts.current()
+    try:
+        found = z3.parse_smt2_string(f"(assert {answer.invariant})", decls={str(c): c for c in cur.values()})
+    except z3.Z3Exception as exc:
+        return Outcome(Answer.UNKNOWN, None, 0, f"Spacer's invariant could not be read: {exc}"), None
+    invariant = z3.And(*found, strengthening)
+    checked, why = check_invariant(ts, invariant, deadline, target)
+    if not checked:
+        return Outcome(Answer.UNKNOWN, None, 0, f"Spacer's invariant did not check: {why}"), None
+    return Outcome(Answer.UNSAT, None, 0, f"inductive invariant of {answer.lemmas} lemma(s), checked",
+                   complete=True), Proof(invariant, answer.lemmas)
+
+
+@dataclass(frozen=True)
+class _SpacerAnswer:
+    """Spacer's answer in plain values (it may come from a child process): the states of
+    a counterexample (SAT), the invariant over the current-state constants as SMT-LIB
+    text and its number of lemmas (UNSAT), or why not (UNKNOWN)."""
+
+    answer: Answer
+    reason: str = ""
+    states: tuple[StateValues, ...] = ()
+    invariant: str = ""
+    lemmas: int = 0
+
+
+def _spacer(ts: TransitionSystem, strengthening: z3.BoolRef, target: bool, deadline: Deadline | None
+            ) -> _SpacerAnswer:
+    """Spacer on the Horn clauses of ``ts``, its answer read off."""
     fp = new_fixedpoint(deadline)
     sorts = [_sort(var.kind) for var in ts.state]
     inv = z3.Function("Inv", *sorts, z3.BoolSort())
@@ -65,26 +110,18 @@ def pdr(ts: TransitionSystem, *, deadline: Deadline | None = None, target: bool 
     fp.rule(err, z3.And(inv(*now), z3.Or(goal, fault)))
     result = query(fp, err, deadline)
     if result.answer is Answer.UNKNOWN:
-        return Outcome(Answer.UNKNOWN, None, 0, f"Spacer: {result.reason}"), None
+        return _SpacerAnswer(Answer.UNKNOWN, f"Spacer: {result.reason}")
     if result.answer is Answer.SAT:
         try:
             states = _derivation(fp.get_answer(), ts)
         except (z3.Z3Exception, ValueError) as exc:
-            return Outcome(Answer.UNKNOWN, None, 0, f"Spacer found a counterexample that could not be read: {exc}"), None
+            return _SpacerAnswer(Answer.UNKNOWN, f"Spacer found a counterexample that could not be read: {exc}")
         if not states:
-            return Outcome(Answer.UNKNOWN, None, 0, "Spacer's counterexample has no states"), None
-        end = _classify(ts, states[-1])
-        path = Path(states, [], end, None, "", [decode_values(ts, s) for s in states])
-        return Outcome(Answer.SAT, path, len(states) - 1), None
-    # UNSAT: an invariant. Check it independently before trusting it.
+            return _SpacerAnswer(Answer.UNKNOWN, "Spacer's counterexample has no states")
+        return _SpacerAnswer(Answer.SAT, states=tuple(states))
     body = fp.get_cover_delta(-1, inv)
-    invariant = z3.And(z3.substitute_vars(body, *now), strengthening)
-    checked, why = check_invariant(ts, invariant, deadline, target)
-    if not checked:
-        return Outcome(Answer.UNKNOWN, None, 0, f"Spacer's invariant did not check: {why}"), None
     count = len(body.children()) if z3.is_and(body) else 1
-    return Outcome(Answer.UNSAT, None, 0, f"inductive invariant of {count} lemma(s), checked", complete=True), \
-        Proof(invariant, count)
+    return _SpacerAnswer(Answer.UNSAT, invariant=z3.substitute_vars(body, *now).sexpr(), lemmas=count)
 
 
 def check_invariant(ts: TransitionSystem, invariant: z3.ExprRef, deadline: Deadline | None,

@@ -23,7 +23,8 @@ and reported only when the replay confirms it; a proof comes from a checked inva
 (effect induction), or an exhausted bound. A path that
 ends where BT.CPP would raise is reported as UNKNOWN with the reason; one that needs
 more tickOnce passes than unrolled makes the portfolio translate again with twice the
-passes (up to :data:`MAX_PASSES`).
+passes (up to :data:`MAX_PASSES`). A property whose formulas over ``tick`` cannot be
+bounded (:mod:`carve.check.tick_bound`) is UNKNOWN with the reason, whatever the engine.
 """
 
 from __future__ import annotations
@@ -41,7 +42,8 @@ from carve.check.liveness import lasso, liveness_to_safety, loop_start
 from carve.check.pdr import pdr
 from carve.check.replay import guided_replay
 from carve.check.solver import Answer, Deadline
-from carve.check.system import System, tick_cap_for
+from carve.check.system import System
+from carve.check.tick_bound import model_tick_cap, refusal
 from carve.check.verdict import ENGINES, CheckResult, Verdict
 from carve.errors import CarveError
 from carve.model.contracts import BoundModel
@@ -49,6 +51,8 @@ from carve.model.ir import Tree
 from carve.model.properties import Property, PropertyKind
 from carve.runtime.machine import TickMode
 from carve.translate import TransitionSystem, Unsupported, translate
+from carve.translate.budget import TranslationTimeout, translating_until
+from carve.translate.terms import is_false
 
 #: The most tickOnce passes the portfolio unrolls before it reports UNKNOWN.
 MAX_PASSES = 64
@@ -74,6 +78,14 @@ def is_liveness(prop: Property) -> bool:
         prop.within is None
 
 
+class TranslationTimedOut(Unsupported):
+    """The translation ran past the property's deadline: UNKNOWN, as for what is unsupported."""
+
+    def __init__(self, seconds: float | None) -> None:
+        Exception.__init__(self, f"timed out after {seconds or 0:g} s (translating)")
+        self.construct = "translating"
+
+
 class _Check:
     """One property on one tree: translation, engines, replay, verdicts."""
 
@@ -96,15 +108,21 @@ class _Check:
     # --- parts ------------------------------------------------------------------------
 
     def ts(self) -> TransitionSystem:
+        """The transition system, translated within the property's deadline (past it:
+        :class:`TranslationTimedOut`, an UNKNOWN)."""
         if self._ts is None:
-            self._ts = translate(self.tree, self.bound, self.prop, mode=self.mode, period_ms=self.period_ms,
-                                 passes=self.passes, max_passes=MAX_PASSES)
+            try:
+                with translating_until(self.deadline.end):
+                    self._ts = translate(self.tree, self.bound, self.prop, mode=self.mode, period_ms=self.period_ms,
+                                         passes=self.passes, max_passes=MAX_PASSES)
+            except TranslationTimeout:
+                raise TranslationTimedOut(self.deadline.seconds) from None
         return self._ts
 
     def system(self) -> System:
         if self._system is None:
             self._system = System(self.tree, self.bound, self.mode, self.period_ms,
-                                  tick_cap=tick_cap_for([self.prop]))
+                                  tick_cap=model_tick_cap(self.tree, self.bound, [self.prop]))
         return self._system
 
     def result(self, verdict: Verdict, engine: str, reason: str, *, trace: object = None,
@@ -120,6 +138,32 @@ class _Check:
         self.passes = min(current * 2, MAX_PASSES)
         self._ts = None
         return True
+
+    def unless_diverging(self, result: CheckResult) -> CheckResult:
+        """``result``, or UNKNOWN when it is a pass of the symbolic engines for a property a
+        tick that never returns violates (liveness, and termination or response ``within``
+        N) while the translation has such ticks: the symbolic engines cut them off as steps
+        without a next state (which keeps safety verdicts exact), and only the explicit
+        engine follows them."""
+        prop = self.prop
+        owed = self.liveness or (prop.kind in (PropertyKind.TERMINATION, PropertyKind.RESPONSE)
+                                 and prop.within is not None)
+        if not owed or result.verdict not in (Verdict.PROVED, Verdict.HOLDS_UP_TO) or \
+                result.engine == "auto:explicit" or self._ts is None:
+            return result
+        ts = self._ts
+        if is_false(ts.divergence_formula):
+            return result
+        solver = z3.Solver()
+        solver.set("timeout", 2000)
+        cur, inputs = ts.current(), ts.input_consts()
+        solver.add(ts.domain(cur), ts.input_domain(inputs), z3.Not(ts.fault(cur)), ts.divergence_formula)
+        if solver.check() == z3.unsat:
+            return result
+        return self.result(Verdict.UNKNOWN, result.engine,
+                           f"{result.reason}, but a tickOnce of this tree may never return (its wake-up passes can "
+                           "repeat forever), which the symbolic engines do not follow: the explicit engine does",
+                           bound=result.bound)
 
     # --- from paths to verdicts -------------------------------------------------------------
 
@@ -190,7 +234,10 @@ class _Check:
                ) -> CheckResult:
         """Run an engine (again after an overflow) and turn its outcome into a verdict."""
         while True:
-            outcome = run()
+            try:
+                outcome = run()
+            except TranslationTimedOut as timed_out:  # translating again, with more passes
+                return self.result(Verdict.UNKNOWN, engine, str(timed_out))
             if outcome.answer is Answer.SAT:
                 assert outcome.path is not None
                 path = path_states(outcome.path) if path_states is not None else outcome.path
@@ -288,6 +335,12 @@ class _Check:
         return result
 
     def auto(self, timeout_s: float | None, explicit: bool = True) -> CheckResult:
+        try:
+            return self.portfolio(timeout_s, explicit)
+        except TranslationTimedOut as timed_out:  # an engine translated again, with more passes
+            return self.result(Verdict.UNKNOWN, "auto", str(timed_out))
+
+    def portfolio(self, timeout_s: float | None, explicit: bool) -> CheckResult:
         if explicit:
             share = (timeout_s or 60.0) * AUTO_EXPLICIT_SHARE
             try:
@@ -356,21 +409,24 @@ def check(tree: Tree, bound: BoundModel, prop: Property, engine: str = "auto", t
         raise CarveError(f"unknown engine '{engine}'", choices=ENGINES)
     started = time.monotonic()
     work = _Check(tree, bound, prop, mode, period_ms, Deadline(timeout_s), started)
+    unbounded = refusal(tree, bound, prop)  # no engine can saturate `tick` for it
+    if unbounded is not None:
+        return work.result(Verdict.UNKNOWN, engine, unbounded)
     if engine == "explicit":
         return work.explicit(timeout_s)
     if engine == "auto":
         # the time of the whole portfolio, not only of the engine whose answer is reported
         result = work.auto(timeout_s, explicit)
-        return renamed(result, result.engine, seconds=time.monotonic() - started)
+        return renamed(work.unless_diverging(result), result.engine, seconds=time.monotonic() - started)
     try:
         work.ts()
     except Unsupported as unsupported:
         return work.result(Verdict.UNKNOWN, engine, str(unsupported))
     if engine == "bmc":
-        return work.bmc(max_depth if max_depth is not None else DEFAULT_MAX_DEPTH)
+        return work.unless_diverging(work.bmc(max_depth if max_depth is not None else DEFAULT_MAX_DEPTH))
     if engine == "kind":
-        return work.kind(max_depth if max_depth is not None else DEFAULT_MAX_DEPTH)
-    return work.pdr()
+        return work.unless_diverging(work.kind(max_depth if max_depth is not None else DEFAULT_MAX_DEPTH))
+    return work.unless_diverging(work.pdr())
 
 
 def check_properties(tree: Tree, bound: BoundModel, props: Sequence[Property], *, engine: str = "auto",

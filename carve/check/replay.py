@@ -24,7 +24,8 @@ from typing import Mapping, Sequence
 
 from carve.errors import CarveError
 from carve.runtime.property_monitors import Monitor, MonitorStatus, monitor_for
-from carve.check.system import POLL_RUNS, Choices, Observed, System, SystemState, tick_cap_for
+from carve.check.system import POLL_RUNS, Choices, Observed, System, SystemState
+from carve.check.tick_bound import UnboundedTick, model_tick_cap
 from carve.model.expr import to_source
 from carve.model.ir import Tree
 from carve.model.observables import STATUS_VALUES
@@ -143,7 +144,8 @@ def make_trace(system: System, start: SystemState, choices: Sequence[Choices], p
         changed = tuple((uid, Status(after.tree.status[uid]).name) for uid in range(1, len(after.tree.status))
                         if after.tree.status[uid] != state.tree.status[uid])
         steps.append(TraceStep(tick, result.status.name, passes, changed, after.world, after.tree.blackboard,
-                               step_choices.environment, step_choices.leaves, records(after, tick)))
+                               step_choices.environment, step_choices.leaves, records(after, tick),
+                               after.observation.diverged))
         states.append(after)
         state = after
     trace = Trace(tree_path(tree), tree.main_tree_id, system.mode.value, system.period_ms,
@@ -180,8 +182,16 @@ def confirm(system: System, prop: Property, states: Sequence[SystemState], loop_
             return ReplayResult(False, f"the replay violates '{prop.name}' at tick {first}, the trace says {at}",
                                 first, frozen)
         return ReplayResult(True, f"'{prop.name}' is violated at tick {first}", first, frozen)
-    # liveness: a lasso that stays pending and is fair
+    # liveness: a lasso that stays pending and is fair, or a last tick that never returns
     last = len(states) - 1
+    if states[last].observation.diverged and loop_start is None:
+        if statuses[last] is not MonitorStatus.PENDING:
+            return ReplayResult(False, f"'{prop.name}' is {statuses[last].value} when tick {last} does not return",
+                                last, frozen)
+        fair, why = fair_loop(system, prop, states[last:])
+        if not fair:
+            return ReplayResult(False, f"the tick that never returns is not fair: {why}", None, frozen)
+        return ReplayResult(True, f"'{prop.name}' stays pending forever: tick {last} never returns", last, frozen)
     if loop_start is None:
         return ReplayResult(False, f"'{prop.name}' is a liveness property: a counterexample needs a loop "
                                    "(loop_start)", None, frozen)
@@ -208,7 +218,8 @@ def fair_loop(system: System, prop: Property, loop: Sequence[SystemState]) -> tu
     for fairness in prop.fairness:
         if fairness.kind == "infinitely_often":
             assert fairness.formula is not None
-            if not any(view.holds(fairness.formula) for view in views):
+            # a tick that never returns is never excluded by a formula: none is read in it
+            if not any(view.diverged or view.holds(fairness.formula) for view in views):
                 return False, f"the loop never satisfies the fairness formula ({fairness.location})"
         elif fairness.kind == "eventually_succeeds":
             assert fairness.leaf is not None
@@ -247,9 +258,12 @@ def replay(trace: Trace, system: System, prop: Property) -> ReplayResult:
     record; returns ``confirmed=False`` when the replay does not show the claim.
 
     States keep what ``prop`` observes (as the explicit engine's do), so a lasso closes
-    where the property cannot tell the states apart."""
-    system = system.with_tick_cap(max(system.tick_cap, tick_cap_for([prop]))).with_observed(
-        Observed.by(system.tree, [prop]))
+    where the property cannot tell the states apart; ``tick`` saturates as in every engine
+    (not confirmed when it cannot be saturated for ``prop``: no engine checks it)."""
+    try:
+        system = _tick_capped(system, prop).with_observed(Observed.by(system.tree, [prop]))
+    except UnboundedTick as unbounded:
+        return ReplayResult(False, f"'{prop.name}' cannot be confirmed on the model: {unbounded}", None, ())
     if not trace.steps:
         raise ReplayError("the trace has no steps", expected="at least the initial state (tick 0)")
     first = trace.steps[0]
@@ -269,6 +283,10 @@ def replay(trace: Trace, system: System, prop: Property) -> ReplayResult:
         if dict(after.world) != dict(step.world):
             raise ReplayError(f"tick {step.tick}: the world values differ", expected=str(dict(after.world)),
                               found=str(dict(step.world)))
+        if after.observation.diverged != step.never_returns:
+            says = "never returns" if step.never_returns else "returns"
+            does = "never returns" if after.observation.diverged else "returns"
+            raise ReplayError(f"tick {step.tick}: the trace says the tick {says}, in the replay it {does}")
         states.append(after)
         state = after
     at = None
@@ -283,6 +301,11 @@ def replay(trace: Trace, system: System, prop: Property) -> ReplayResult:
     elif at is None:
         at = trace.steps[-1].tick
     return confirm(system, prop, states, trace.loop_start, at)
+
+
+def _tick_capped(system: System, prop: Property) -> System:
+    """``system`` with ``tick`` exact as far as ``prop`` needs (the engines' cap)."""
+    return system.with_tick_cap(max(system.tick_cap, model_tick_cap(system.tree, system.bound, [prop])))
 
 
 _INDEXED = re.compile(r"(status|ticked|halted|running|started)\[(\d+)\]$")
@@ -324,7 +347,10 @@ def guided_replay(system: System, target_observations: Sequence[Mapping[str, Val
     :func:`confirm` confirms it for ``prop``, else None.
     """
     if prop is not None:
-        system = system.with_tick_cap(max(system.tick_cap, tick_cap_for([prop])))
+        try:
+            system = _tick_capped(system, prop)
+        except UnboundedTick as unbounded:
+            raise ReplayError(str(unbounded)) from None
     if not target_observations:
         return None
     last = len(target_observations) - 1

@@ -27,8 +27,8 @@ SpeedController) keep their times relative to it, saturated where they can no lo
 tell two times apart (:meth:`carve.runtime.engine.Engine.shift_clock`, defined by each
 node family next to its runtime semantics); a leaf's count of consecutive RUNNING answers saturates where its
 contract stops telling counts apart, and the tick counter saturates at ``tick_cap + 1``
-(``tick`` is exact up to ``tick_cap``; :func:`tick_cap_for` picks a cap that keeps every
-comparison of ``tick`` with a constant in the given properties exact).
+(``tick`` is exact up to ``tick_cap``; :func:`~carve.check.tick_bound.tick_cap_for` picks a
+cap past which no formula of the given properties changes its truth, or refuses).
 
 Choices are enumerated by re-running the pure step with an oracle that follows a prefix
 of choice indices and records the branching points it meets (a DFS over choice
@@ -37,8 +37,11 @@ contracts do not allow. A ``tickOnce`` whose passes can repeat (RetryUntilSucces
 -1 attempts over a leaf that may fail synchronously again and again) has endlessly many
 choice sequences but finitely many results: a sequence is cut off when a pass starts as
 an earlier pass of the same tick did (a shorter sequence leads to the same states), and
-``System.endless_ticks`` records that the tick could also go on forever. A state whose
-every tick is endless is an error (BT.CPP would hang).
+the cut-off sequence stands for the tick that never returns, as BT.CPP would hang in it:
+a *diverged* state (``Observation.diverged``), a sink in which nothing is observed any
+more. Monitors keep what they had there, and what was owed stays owed forever, so
+liveness and termination are violated by it (unless an ``eventually_succeeds`` leaf
+ticked in the repeating passes never succeeds in them: that loop is unfair).
 
 Decisions on the contract semantics (:mod:`carve.model.contracts`):
 
@@ -63,10 +66,11 @@ from dataclasses import dataclass, field
 from typing import Callable, Hashable, Iterable, Mapping, Sequence, cast
 
 from carve.check.pure_subtrees import SubtreeMemo, pure_subtrees
+from carve.check.tick_bound import tick_cap_for
 from carve.errors import CarveError, SourceLocation
 from carve.model.contracts import BoundModel, Contract, LeafKind, Outcome
-from carve.model.expr import (BUILTIN_FUNCTIONS, Call, Compiled, Expr, FloatLiteral, FunctionRegistry, FunctionSpec,
-                              IntLiteral, Name, ScriptError, common_type, compile_expression, to_source)
+from carve.model.expr import (BUILTIN_FUNCTIONS, Call, Compiled, Expr, FunctionRegistry, FunctionSpec, Name,
+                              ScriptError, common_type, compile_expression, to_source)
 from carve.model.expr import Environment as ExprEnvironment
 from carve.model.expr.ast import children
 from carve.model.expr.errors import Fault
@@ -94,7 +98,16 @@ class ChoiceError(CarveError):
 
 
 class _PassesRepeat(Exception):
-    """A pass of a tickOnce starts as an earlier pass of the same tick did."""
+    """A pass of a tickOnce starts as an earlier pass of the same tick did: the passes in
+    between can repeat forever. ``loop_from`` is the number of leaf records made before
+    the first of them; ``run`` and ``records`` (set by :meth:`System._run`) say what the
+    tick did up to the repeat."""
+
+    def __init__(self, loop_from: int) -> None:
+        super().__init__()
+        self.loop_from = loop_from
+        self.environment: tuple[EnvironmentChoice, ...] = ()
+        self.records: tuple[LeafChoice, ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -110,19 +123,23 @@ class Observation:
     tick: int = 0  # saturated at the system's tick_cap + 1
     violations: tuple[int, ...] = ()  # leaves started while their `requires` was false
     conflicts: tuple[tuple[str, int, int], ...] = ()  # (resource, uid_a < uid_b) held by two RUNNING leaves
+    #: the tick never returns: its passes repeat forever (``ticked``/``succeeded``: the
+    #: leaves ticked / succeeding in the repeating passes); nothing else is observed
+    diverged: bool = False
 
     _hash: int = field(default=0, init=False, repr=False, compare=False)  # cached: states are hashed often
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_hash", hash((self.root, self.returned, self.ticked, self.halted, self.started,
-                                                 self.succeeded, self.tick, self.violations, self.conflicts)))
+                                                 self.succeeded, self.tick, self.violations, self.conflicts,
+                                                 self.diverged)))
 
     def __hash__(self) -> int:
         return self._hash
 
     def __reduce__(self) -> tuple[type[Observation], tuple[object, ...]]:
         return (Observation, (self.root, self.returned, self.ticked, self.halted, self.started, self.succeeded,
-                              self.tick, self.violations, self.conflicts))
+                              self.tick, self.violations, self.conflicts, self.diverged))
 
     def last_status(self, uid: int) -> int | None:
         for node, status in self.returned:
@@ -406,35 +423,11 @@ def _coerce(domain: Domain, value: Value) -> Value | None:
     return number
 
 
-def tick_cap_for(properties: Iterable[Property]) -> int:
-    """A tick cap that keeps ``tick`` exact for every comparison with a constant in ``properties``."""
-    cap = 0
-    for prop in properties:
-        exprs = [prop.formula, prop.trigger, prop.response] + [f.formula for f in prop.fairness]
-        for expr in exprs:
-            if expr is not None and _mentions(expr, TICK):
-                cap = max(cap, _largest_literal(expr) + 1)
-    return cap
-
-
-def _mentions(expr: Expr, name: str) -> bool:
-    if isinstance(expr, Name):
-        return expr.key == name
-    return any(_mentions(child, name) for child in children(expr))
-
-
 def _names(expr: Expr) -> set[str]:
     found = {expr.key} if isinstance(expr, Name) else set()
     for child in children(expr):
         found |= _names(child)
     return found
-
-
-def _largest_literal(expr: Expr) -> int:
-    own = 0
-    if isinstance(expr, (IntLiteral, FloatLiteral)):
-        own = int(abs(expr.value)) + 1
-    return max([own] + [_largest_literal(child) for child in children(expr)])
 
 
 @dataclass(frozen=True)
@@ -528,19 +521,21 @@ class System:
         # Record which nodes are ticked while IDLE (the `started` observable), and let the
         # exploration see where each pass of a tickOnce starts.
         self._pass_hook: Callable[[], None] | None = None
-        #: Set when a tickOnce was found that can re-tick forever (its passes repeat); carve
-        #: explores the ticks that end and leaves the endless ones out.
-        self.endless_ticks = False
         self._oracle: _Oracle | None = None  # the leaves of the step being computed
         for top, runners, reads in pure_subtrees(self.engine.root, self._quick_reads):
             SubtreeMemo(top, runners, self.engine.machine, self._reading(reads), self._records, self._accept)
         root_runner = next(r for r in self.engine.runners if r.uid == self.engine.root.uid)
         inner = root_runner.execute
 
+        machine = self.engine.machine
+        self._pass_log: list[tuple[tuple[int, int], ...]] = []  # the leaf events of each pass so far
+
         def execute_root() -> int:
             if self._pass_hook is not None:
                 self._pass_hook()
-            return inner()
+            status = inner()
+            self._pass_log.append(tuple(machine.events))
+            return status
 
         root_runner.execute = execute_root
 
@@ -591,6 +586,8 @@ class System:
         stop the enumeration (a time limit). With ``events`` (``(uid, status)`` in order,
         status -1 for a halt) only the steps whose leaf events are exactly those count.
         """
+        if state.observation.diverged:  # the tick never returned: nothing happens any more
+            return [(Choices((), ()), state)]
         found: list[tuple[Choices, SystemState]] = []
         stack: list[tuple[int, ...]] = [()]
         runs = 0
@@ -607,18 +604,16 @@ class System:
                     found.append((outcome.choices, outcome.state))
             except _Pruned:
                 pass
-            except _PassesRepeat:
-                self.endless_ticks = True  # a shorter choice sequence reaches the same states
+            except _PassesRepeat as repeat:
+                # every way out of the repeating passes is also open through a shorter choice
+                # sequence, which the exploration visits; this one is the tick never returning
+                if steering is None:
+                    found.append((Choices(repeat.environment, repeat.records), self._diverged(state, repeat)))
             taken, sizes = explorer.taken, explorer.sizes
             # lexicographic order of choice sequences: the deepest branching point on top
             for i in range(len(prefix), len(sizes)):
                 for alternative in range(sizes[i] - 1, 0, -1):
                     stack.append(tuple(taken[:i]) + (alternative,))
-        if not found and events is None:
-            raise CarveError("the root tick never returns from this state: tickOnce re-ticks the tree forever "
-                             "(BT.CPP would hang)", self.tree.root.location,
-                             expected="a tree whose tickOnce ends (e.g. no Repeat/Retry of -1 cycles over a "
-                                      "synchronous child)")
         return found
 
     def step(self, state: SystemState, choices: Choices) -> SystemState:
@@ -631,10 +626,30 @@ class System:
 
         ``tick`` (the number of the root tick made) only serves error messages.
         """
+        if state.observation.diverged:
+            replayer = _Replayer(choices, tick if tick is not None else state.observation.tick + 1)
+            replayer.finish()
+            return state, TickResult(Status.RUNNING, (), {}, observed=True)
         replayer = _Replayer(choices, tick if tick is not None else state.observation.tick + 1)
-        outcome = self._run(state, replayer)
+        try:
+            outcome = self._run(state, replayer)
+        except _PassesRepeat as repeat:  # with every choice taken: the tick never returns
+            return self._diverged(state, repeat), TickResult(Status.RUNNING, tuple(self._pass_log),
+                                                             self.engine.names, observed=True)
         replayer.finish()
         return outcome.state, outcome.result
+
+    def _diverged(self, state: SystemState, repeat: _PassesRepeat) -> SystemState:
+        """The state of a run whose next tick from ``state`` never returns (a sink)."""
+        loop = repeat.records[repeat.loop_from:]
+        ticked = frozenset(record.uid for record in loop if record.outcome != "H")
+        succeeded = frozenset(record.uid for record in loop if record.outcome == "S")
+        kept = self.observed.nodes
+        if kept is not None:
+            ticked, succeeded = ticked & kept, succeeded & kept
+        tick = min(state.observation.tick + 1, self.tick_cap + 1)
+        observation = Observation(RUNNING, (), ticked, frozenset(), frozenset(), succeeded, tick, diverged=True)
+        return SystemState(state.tree, state.world, state.running, observation)
 
     # --- observing ------------------------------------------------------------------------------
 
@@ -745,11 +760,15 @@ class System:
                 tree_state = TreeState(tree_state.status, tree_state.memory, tuple(sorted(board.items())),
                                        tree_state.now_ms, tree_state.wake_up, tree_state.ticks)
         oracle = _Oracle(self, world, dict(state.running), decider)
-        if isinstance(decider, _Explorer) and self.mode is TickMode.ONCE:
-            self._pass_hook = self._repeat_detector(world, oracle)
+        if self.mode is TickMode.ONCE:
+            self._pass_hook = self._repeat_detector(world, oracle, decider)
         self._oracle = oracle
+        self._pass_log.clear()
         try:
             new_tree, result = self.engine.step(tree_state, oracle, self.mode)
+        except _PassesRepeat as repeat:
+            repeat.environment, repeat.records = tuple(environment), tuple(oracle.records)
+            raise
         finally:
             self._pass_hook = None
             self._oracle = None
@@ -795,17 +814,20 @@ class System:
         new_state = SystemState(self._advance(new_tree), tuple(sorted(world.items())), running, observation)
         return _StepOutcome(new_state, result, Choices(tuple(environment), tuple(oracle.records)))
 
-    def _repeat_detector(self, world: dict[str, Value], oracle: _Oracle) -> Callable[[], None]:
+    def _repeat_detector(self, world: dict[str, Value], oracle: _Oracle, decider: _Decider) -> Callable[[], None]:
         """A hook run at the start of every pass of a tickOnce: raises :class:`_PassesRepeat`
         when a pass starts from the same situation as an earlier pass of the same tick.
 
         Then the passes in between can repeat forever, and every way of leaving the loop
         is also open from the earlier pass through a shorter choice sequence, which the
-        exploration visits anyway: the longer one adds no state and is cut off.
+        exploration visits anyway: the longer one adds no state and is cut off, and stands
+        for the tick that never returns. A replay raises only once its choices are all
+        taken: a recorded run may well leave the loop later than the shortest way.
         """
         machine = self.engine.machine
-        seen: set[Hashable] = set()
+        seen: dict[Hashable, int] = {}
         started = machine.started
+        replayer = decider if isinstance(decider, _Replayer) else None
 
         def at_pass() -> None:
             last: dict[int, int] = {}
@@ -818,9 +840,9 @@ class System:
                    machine.wake_up, tuple(sorted(world.items())), tuple(sorted(oracle.counts.items())),
                    tuple(sorted(last.items())), frozenset(succeeded), frozenset(started), frozenset(machine.halted),
                    frozenset(oracle.violations))
-            if key in seen:
-                raise _PassesRepeat()
-            seen.add(key)
+            if key in seen and (replayer is None or replayer.position >= len(replayer.expected)):
+                raise _PassesRepeat(seen[key])
+            seen.setdefault(key, len(oracle.records))
 
         return at_pass
 
@@ -978,6 +1000,10 @@ class StateView:
     @property
     def resource_conflicts(self) -> tuple[tuple[str, int, int], ...]:
         return self.state.observation.conflicts
+
+    @property
+    def diverged(self) -> bool:
+        return self.state.observation.diverged
 
     def ticked(self, uid: int) -> bool:
         return uid in self.state.observation.ticked

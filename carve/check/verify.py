@@ -16,6 +16,7 @@ from typing import Sequence
 from carve.check.explicit import check_all
 from carve.check.portfolio import AUTO_EXPLICIT_SHARE, AUTO_EXPLICIT_STATES, ENGINES, check, renamed
 from carve.check.system import System
+from carve.check.tick_bound import refusal
 from carve.check.verdict import CheckResult, Verdict
 from carve.errors import CarveError
 from carve.model.contracts import BoundModel
@@ -53,7 +54,9 @@ def verify(tree: Tree, bound: BoundModel, props: Sequence[Property], *, engine: 
     results = []
     for prop, result in zip(props, first):
         left_s = timeout_s - result.seconds
-        if result.verdict is Verdict.UNKNOWN and left_s < MIN_SYMBOLIC_S:
+        if result.verdict is Verdict.UNKNOWN and refusal(tree, bound, prop) is not None:
+            results.append(renamed(result, "auto"))  # `tick` cannot be saturated: no engine can decide it
+        elif result.verdict is Verdict.UNKNOWN and left_s < MIN_SYMBOLIC_S:
             results.append(renamed(result, "auto:explicit", f"{result.reason}; no time was left for the symbolic "
                                                             "engines"))
         elif result.verdict is Verdict.UNKNOWN:

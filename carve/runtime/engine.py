@@ -81,7 +81,7 @@ class Engine:
         self.runners = [runners[uid] for uid in sorted(runners)]
         self.timers = [r for r in self.runners if isinstance(r, TimerRunner)]
         self.clock_readers = [r for r in self.runners if r.reads_clock]
-        self._names = {node.uid: node.name for node in tree.nodes}
+        self.names = {node.uid: node.name for node in tree.nodes}
         self.observing = observe
         if observe:
             self.machine.observing = True
@@ -141,7 +141,7 @@ class Engine:
                 m.status[root.uid] = 0
         finally:
             m.leaves = None
-        result = TickResult(_STATUSES[status], tuple(passes), self._names, tuple(m.returned), tuple(m.halted),
+        result = TickResult(_STATUSES[status], tuple(passes), self.names, tuple(m.returned), tuple(m.halted),
                             tuple(m.started), tuple(m.leaf_starts), self.observing)
         return self._save(state.ticks + 1), result
 
@@ -155,7 +155,7 @@ class Engine:
             m.status[self.root.uid] = 0
         finally:
             m.leaves = None
-        names = self._names
+        names = self.names
         return self._save(state.ticks), tuple(LeafEvent(uid, names[uid], _OUTCOME[code])
                                               for uid, code in self._take_events())
 

@@ -22,6 +22,11 @@ Timing (the decisions every engine follows):
 - ``termination``: the root returns SUCCESS or FAILURE at some tick (``within N``: at
   a tick <= N; violated at tick N otherwise).
 - ``eventually f`` / ``reachable f``: f holds in some state (the initial one counts).
+- A root tick that never returns (a ``tickOnce`` whose passes repeat forever) is a
+  state with ``view.diverged``: no formula is evaluated there, since no tick ended;
+  what was satisfied or violated stays so, and what was owed is owed forever: an
+  unbounded obligation stays pending (the engines see a loop that never ends), a bounded
+  one (``within``) is violated.
 """
 
 from __future__ import annotations
@@ -54,6 +59,11 @@ class View(Protocol):
     @property
     def resource_conflicts(self) -> tuple[tuple[str, int, int], ...]: ...
 
+    @property
+    def diverged(self) -> bool:
+        """The root tick that led here never returns (no formula can be read)."""
+        ...
+
 
 Memory = Hashable
 
@@ -71,7 +81,16 @@ class Monitor:
         raise NotImplementedError
 
     def step(self, memory: Memory, view: View) -> Memory:
+        """The memory after the state ``view`` (a later one than the first)."""
+        return self.never_returns(memory) if view.diverged else self.advance(memory, view)
+
+    def advance(self, memory: Memory, view: View) -> Memory:
+        """``step`` for a state after a root tick that returned."""
         raise NotImplementedError
+
+    def never_returns(self, memory: Memory) -> Memory:
+        """``step`` for a root tick that never returns: what is owed stays owed forever."""
+        return memory
 
     def status(self, memory: Memory) -> MonitorStatus:
         raise NotImplementedError
@@ -96,7 +115,7 @@ class SafetyMonitor(Monitor):
     def initial(self, view: View) -> Memory:
         return _BAD if self.bad(view) else _OK
 
-    def step(self, memory: Memory, view: View) -> Memory:
+    def advance(self, memory: Memory, view: View) -> Memory:
         return _BAD if memory == _BAD or self.bad(view) else _OK
 
     def status(self, memory: Memory) -> MonitorStatus:
@@ -115,9 +134,9 @@ class PrecedenceMonitor(Monitor):
         self.response = response
 
     def initial(self, view: View) -> Memory:
-        return self.step(0, view)
+        return self.advance(0, view)
 
-    def step(self, memory: Memory, view: View) -> Memory:
+    def advance(self, memory: Memory, view: View) -> Memory:
         if memory != 0:
             return memory
         if view.holds(self.response):
@@ -139,7 +158,7 @@ class ReachMonitor(Monitor):
     def initial(self, view: View) -> Memory:
         return 1 if self.goal(view) else 0
 
-    def step(self, memory: Memory, view: View) -> Memory:
+    def advance(self, memory: Memory, view: View) -> Memory:
         return 1 if memory == 1 or self.goal(view) else 0
 
     def status(self, memory: Memory) -> MonitorStatus:
@@ -162,9 +181,12 @@ class BoundedReachMonitor(Monitor):
     def initial(self, view: View) -> Memory:
         return self._at(0, view)
 
-    def step(self, memory: Memory, view: View) -> Memory:
+    def advance(self, memory: Memory, view: View) -> Memory:
         assert isinstance(memory, int)
         return memory if memory < 0 else self._at(memory + 1, view)
+
+    def never_returns(self, memory: Memory) -> Memory:
+        return -2 if memory != -1 else memory
 
     def status(self, memory: Memory) -> MonitorStatus:
         if memory == -1:
@@ -183,9 +205,9 @@ class ResponseMonitor(Monitor):
         self.response = response
 
     def initial(self, view: View) -> Memory:
-        return self.step(0, view)
+        return self.advance(0, view)
 
-    def step(self, memory: Memory, view: View) -> Memory:
+    def advance(self, memory: Memory, view: View) -> Memory:
         if view.holds(self.response):
             return 0
         return 1 if memory == 1 or view.holds(self.trigger) else 0
@@ -207,9 +229,9 @@ class BoundedResponseMonitor(Monitor):
         self.within = within
 
     def initial(self, view: View) -> Memory:
-        return self.step(-1, view)
+        return self.advance(-1, view)
 
-    def step(self, memory: Memory, view: View) -> Memory:
+    def advance(self, memory: Memory, view: View) -> Memory:
         assert isinstance(memory, int)
         if memory == -2:
             return -2
@@ -221,6 +243,9 @@ class BoundedResponseMonitor(Monitor):
         if left is None:
             return -1
         return -2 if left <= 0 else left
+
+    def never_returns(self, memory: Memory) -> Memory:
+        return -2 if memory != -1 else memory
 
     def status(self, memory: Memory) -> MonitorStatus:
         if memory == -2:

@@ -32,7 +32,10 @@ tick, since which ``tick``, the node (with its XML line) a violation concerns an
 happened (``detail``).
 
 A lasso (a liveness counterexample) has ``loop_start`` = k: the state after the last
-tick equals the state after tick k, so ticks k+1.. repeat forever.
+tick equals the state after tick k, so ticks k+1.. repeat forever. A trace whose last
+tick never returns (a ``tickOnce`` whose passes repeat forever, as BT.CPP would hang in
+it) marks that tick ``"never_returns": true``: its ``passes`` are those made before the
+first repeat, and it is a counterexample to liveness without ``loop_start``.
 """
 
 from __future__ import annotations
@@ -110,6 +113,9 @@ class TraceStep:
     environment: tuple[EnvironmentChoice, ...] = ()
     leaves: tuple[LeafChoice, ...] = ()
     monitors: tuple[MonitorRecord, ...] = ()
+    #: the root tick never returns (its passes repeat forever; ``passes`` holds those made
+    #: before the first repeat): the last step of a trace, and nothing is observed after it
+    never_returns: bool = False
 
     @property
     def events(self) -> tuple[TraceEvent, ...]:
@@ -161,7 +167,7 @@ def header_record(trace: Trace) -> dict[str, Any]:
 
 
 def step_record(step: TraceStep) -> dict[str, Any]:
-    return {
+    record: dict[str, Any] = {
         "kind": "tick",
         "tick": step.tick,
         "root": step.root,
@@ -177,6 +183,9 @@ def step_record(step: TraceStep) -> dict[str, Any]:
         "monitors": [{"property": m.property, "state": m.state, "tick": m.tick, "node": m.node, "line": m.line,
                       "detail": m.detail} for m in step.monitors],
     }
+    if step.never_returns:
+        record["never_returns"] = True
+    return record
 
 
 class TraceWriter:
@@ -320,10 +329,13 @@ class _Reader:
                       for k, v in self.mapping(record.get("world", {}), "'world'").items())
         board = tuple((k, self.value(v, f"blackboard value '{k}'"))
                       for k, v in self.mapping(record.get("blackboard", {}), "'blackboard'").items())
+        never_returns = record.get("never_returns", False)
+        if not isinstance(never_returns, bool):
+            raise self.fail("'never_returns' is not a boolean", "true or false", never_returns)
         return TraceStep(tick, root, passes, tuple(statuses), world, board,
                          self.records(record.get("environment", []), "environment choice", self.environment),
                          self.records(record.get("leaves", []), "leaf choice", self.leaf),
-                         self.records(record.get("monitors", []), "monitor record", self.monitor))
+                         self.records(record.get("monitors", []), "monitor record", self.monitor), never_returns)
 
 
 def read_jsonl(path: str | Path) -> Trace:
@@ -366,6 +378,8 @@ def read_jsonl(path: str | Path) -> Trace:
             continue
         if kind != "tick":
             raise reader.fail("unknown line kind", '"kind": "tick"', kind)
+        if steps and steps[-1].never_returns:
+            raise reader.fail("a tick follows a tick that never returns", "the end of the trace", kind)
         step = reader.step(record)
         expected_tick = steps[-1].tick + 1 if steps else step.tick
         if step.tick != expected_tick:
@@ -461,6 +475,8 @@ def render_text(trace: Trace, tree: Tree | None = None) -> str:
                 about = f": {record.detail}" if record.detail else f" by {record.node}" if record.node else ""
                 at = f" ({record.line})" if record.line else ""
                 lines.append(f"       !! {record.property} violated at tick {record.tick}{about}{at}")
+        if step.never_returns:
+            lines.append(f"     -- tick {step.tick} never returns: its passes repeat forever from here --")
         if trace.loop_start is not None and step.tick == trace.loop_start:
             lines.append("     -- loop starts here: the ticks below repeat forever --")
         previous = step

@@ -35,6 +35,7 @@ from carve.model.properties import Property
 from carve.model.world import Kind
 from carve.runtime.machine import TickMode
 from carve.runtime.status import FAILURE, IDLE, RUNNING, SUCCESS
+from carve.translate import budget
 from carve.translate.exprs import SNum, from_domain, to_term
 from carve.translate.semantics import SEQUENCES, TIMERS, Unrolling
 from carve.translate.terms import FALSE, TRUE, Fin, and_, is_false, ite_int, not_, or_
@@ -92,6 +93,9 @@ class Builder:
         self.passes = options.passes if options.passes is not None else min(pass_estimate(tree, self.mode),
                                                                               options.max_passes)
         self.passes = max(self.passes, 1)
+        #: when the tick never returns (its passes repeat), over the state and the inputs
+        self.divergence: z3.BoolRef = FALSE
+        self.repeat_cut: z3.BoolRef | None = None
         # the repeat detection of tickOnce reads every node's observables of the tick
         tracked = None if self.mode is TickMode.ONCE and self.passes > 1 else observed
         self.u = Unrolling(tree, bound, period_ms=options.period_ms, observed=tracked)
@@ -126,6 +130,7 @@ class Builder:
         u = self.u
         f = u.frame
         for node in self.tree.nodes:
+            budget.check()
             values = u.status_values(node)
             t = self.var(f"st[{node.uid}]", "int", min(values), max(values), tuple(values))
             f.status[node.uid] = Fin.of_term(t, list(values))
@@ -234,7 +239,10 @@ class Builder:
                 snapshots.append(u.snapshot())
                 repeat = or_(*[u.same(snapshots[i], snapshots[j])
                                for j in range(len(snapshots)) for i in range(j)])
-                u.constraints.append(not_(and_(needed, repeat)))
+                # cut as System cuts it; the tick that never returns it stands for is kept apart
+                self.divergence = and_(needed, repeat)
+                self.repeat_cut = not_(self.divergence)
+                u.constraints.append(self.repeat_cut)
                 overflow = and_(needed, not_(repeat))
             else:
                 overflow = needed
@@ -284,6 +292,7 @@ class Builder:
             return value.map(lambda v: v if v in allowed else var.lo).term()
 
         for node in self.tree.nodes:
+            budget.check()
             nxt[f"st[{node.uid}]"] = clamped(f"st[{node.uid}]", f.status[node.uid])
         for uid, fields in u.layout.fields.items():
             for name, kind, _, _ in fields:
@@ -334,19 +343,23 @@ class Builder:
             if name not in ("err", "ovf"):
                 nxt[name] = z3.If(fault_now, self.consts[name], term) if not is_false(fault_now) else term
         input_constraint = and_(*u.constraints)
+        # the tick never returns: its passes repeat, with every other input constraint met
+        divergence = and_(self.divergence, *[c for c in u.constraints if c is not self.repeat_cut]) \
+            if not is_false(self.divergence) else FALSE
         events = tuple(Event(p, uid, g, status_fin.term()) for p, uid, g, status_fin in u.events)
         stats = {"state_vars": len(self.state), "inputs": len(u.inputs), "passes": passes,
                  "leaf_call_sites": len(u.events)}
-        return self._finish(input_constraint, events, passes, stats)
+        return self._finish(input_constraint, divergence, events, passes, stats)
 
-    def _finish(self, input_constraint: z3.BoolRef, events: tuple[Event, ...], passes: int,
+    def _finish(self, input_constraint: z3.BoolRef, divergence: z3.BoolRef, events: tuple[Event, ...], passes: int,
                 stats: dict[str, int]) -> TransitionSystem:
         from carve.translate.lemmas import candidates
         from carve.translate.props import encode_property
         inputs = tuple(Var(spec.name, "int", spec.lo, spec.hi) for spec in self.u.inputs)
         ts = TransitionSystem(
             state=tuple(self.state), inputs=inputs, init_formula=and_(*self.init_parts), next_terms=dict(self.next),
-            input_constraint=input_constraint, observables=dict(self.observables), observable_kinds=dict(self.kinds),
+            input_constraint=input_constraint, divergence_formula=divergence, observables=dict(self.observables),
+            observable_kinds=dict(self.kinds),
             error_formula=self.consts["err"], overflow_formula=self.consts["ovf"],
             error_messages=tuple(self.u.errors), events=events, passes=passes, mode=self.mode.value, stats=stats,
             candidates=tuple(candidates(self.tree, self.consts,

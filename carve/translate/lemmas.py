@@ -15,6 +15,7 @@ import z3  # type: ignore[import-untyped]
 
 from carve.model.ir import Node, Tree
 from carve.runtime.status import FAILURE, IDLE, RUNNING, SUCCESS
+from carve.translate import budget
 from carve.translate.semantics import REACTIVE, SEQUENCES
 from carve.translate.terms import and_, not_, or_
 
@@ -52,6 +53,7 @@ def candidates(tree: Tree, consts: Mapping[str, z3.ExprRef],
         out.append(or_(not_(a), b))
 
     for node in tree.nodes:
+        budget.check()
         kids = node.children
         for child in kids:
             implies(running(child), running(node))

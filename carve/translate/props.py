@@ -23,6 +23,7 @@ from dataclasses import dataclass, replace
 
 import z3  # type: ignore[import-untyped]
 
+from carve.check.tick_bound import UnboundedTick, model_tick_cap
 from carve.model.contracts import BoundModel, LeafKind
 from carve.model.expr.ast import Call, Expr, Name, children
 from carve.model.ir import Node, Tree
@@ -70,12 +71,15 @@ def observed_nodes(tree: Tree, prop: Property) -> frozenset[int]:
     return frozenset(uids)
 
 
-def tick_bound(prop: Property) -> int | None:
-    """Where the ``tick`` observable saturates (as System's: tick_cap + 1), None when unread."""
-    from carve.check.system import tick_cap_for
+def tick_bound(prop: Property, tree: Tree, bound: BoundModel) -> int | None:
+    """Where the ``tick`` observable saturates (as System's: tick_cap + 1), None when unread.
+    Unsupported when no cap keeps the formulas' truth (:mod:`carve.check.tick_bound`)."""
     if not any(isinstance(e, Name) and e.key == "tick" for e in _formulas(prop)):
         return None
-    return tick_cap_for([prop]) + 1
+    try:
+        return model_tick_cap(tree, bound, [prop]) + 1
+    except UnboundedTick as unbounded:
+        raise Unsupported(str(unbounded)) from None
 
 
 @dataclass
@@ -141,7 +145,7 @@ def encode_property(ts: TransitionSystem, tree: Tree, bound: BoundModel, prop: P
     fault = z3.Or(ts.error_formula, ts.overflow_formula)
 
     tick: z3.ArithRef | None = None
-    limit = tick_bound(prop)
+    limit = tick_bound(prop, tree, bound)
     if limit is not None:
         var = Var("tick", "int", 0, limit)
         state.append(var)

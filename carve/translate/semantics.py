@@ -31,6 +31,7 @@ from carve.runtime.nodes.base import as_int, port_bool
 from carve.runtime.nodes.branching import _cases_equal
 from carve.runtime.nodes.parallel import threshold
 from carve.runtime.status import FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS, parse_status
+from carve.translate import budget
 from carve.translate.exprs import SBool, SEnum, SNum, SStr, SymVal, Translator, Unsupported, from_domain, merge, \
     to_term
 from carve.translate.terms import FALSE, TRUE, Fin, and_, is_false, is_true, ite_int, not_, or_
@@ -492,6 +493,7 @@ class Unrolling:
     def execute(self, node: Node, g: z3.BoolRef) -> Fin:
         if is_false(g):
             return Fin.const(IDLE)
+        budget.check()
         uid = node.uid
         f = self.frame
         if self.is_observed(uid):
@@ -552,6 +554,7 @@ class Unrolling:
     def halt_node(self, node: Node, g: z3.BoolRef) -> None:
         if is_false(g):
             return
+        budget.check()
         uid = node.uid
         if self.is_observed(uid):
             self.frame.halted[uid] = or_(self.frame.halted[uid], and_(g, self.st(uid).is_(RUNNING)))

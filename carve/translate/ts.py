@@ -97,6 +97,10 @@ class TransitionSystem:
     liveness: Liveness | None = None
     error_formula: z3.BoolRef = field(default_factory=lambda: z3.BoolVal(False))
     overflow_formula: z3.BoolRef = field(default_factory=lambda: z3.BoolVal(False))
+    #: over the current state and inputs: the tick never returns (its passes repeat
+    #: forever; BT.CPP hangs). Such inputs are cut from ``input_constraint``: no state
+    #: follows, and every way out of the repeat is taken through a shorter one.
+    divergence_formula: z3.BoolRef = field(default_factory=lambda: z3.BoolVal(False))
     error_messages: tuple[tuple[z3.BoolRef, str], ...] = ()  # over current state and inputs
     events: tuple[Event, ...] = ()
     #: Candidate invariants from the tree's structure (over the current state), unproved.
@@ -279,6 +283,7 @@ class TransitionSystem:
             bad_formula=subb(self.bad_formula) if self.bad_formula is not None else None,
             target_formula=subb(self.target_formula) if self.target_formula is not None else None,
             liveness=live, error_formula=subb(self.error_formula), overflow_formula=subb(self.overflow_formula),
+            divergence_formula=subb(self.divergence_formula),
             error_messages=tuple((subb(c), m) for c, m in self.error_messages),
             events=tuple(Event(e.pass_index, e.uid, subb(e.guard), sub(e.code)) for e in self.events),
             passes=self.passes, mode=self.mode, notes=self.notes + (f"{len(fixed)} variables fixed",),

@@ -450,9 +450,10 @@ def test_successors_of_the_engine_graph_match_the_system(mode: TickMode) -> None
 class FakeView:
     """A state where the formulas P and Q have given truth values."""
 
-    def __init__(self, p: bool, q: bool, root: int = 1) -> None:
+    def __init__(self, p: bool, q: bool, root: int = 1, diverged: bool = False) -> None:
         self.values = {"P": p, "Q": q}
         self._root = root
+        self.diverged = diverged
 
     def holds(self, expr: object) -> bool:
         assert isinstance(expr, Name)
@@ -472,13 +473,13 @@ class FakeView:
 
 
 def statuses(p: Property, states: str) -> str:
-    """Run the monitor over states written as 'pq' pairs (P, Q, '-' neither) and return
-    s/v/p per state (satisfied, violated, pending)."""
+    """Run the monitor over states written as 'pq' pairs (P, Q, '-' neither; 'D' a tick
+    that never returns) and return s/v/p per state (satisfied, violated, pending)."""
     monitor = monitor_for(p)
     out = []
     memory: object = None
     for i, token in enumerate(states.split()):
-        view = FakeView("P" in token, "Q" in token)
+        view = FakeView("P" in token, "Q" in token, diverged=token == "D")
         memory = monitor.initial(view) if i == 0 else monitor.step(memory, view)
         out.append(monitor.status(memory).value[0])
     return "".join(out)
@@ -491,6 +492,9 @@ def statuses(p: Property, states: str) -> str:
     (0, "- PQ -", "sss"),
     (2, "P - P - -", "ppvvv"),    # the earliest deadline counts (tick 0 + 2)
     (None, "- P - - Q -", "spppss"),  # unbounded: pending until Q
+    (5, "- P D", "spv"),          # a tick that never returns never answers: bounded -> violated
+    (None, "- P D", "spp"),       # unbounded: pending forever (the engines see the sink's loop)
+    (2, "- PQ D", "sss"),         # nothing owed: nothing to violate
 ])
 def test_a_response_monitor_counts_the_ticks_since_the_trigger(within: int | None, states: str, expected: str) -> None:
     p = Property("r", K.RESPONSE, "", None, Name("P"), Name("Q"), within, (), SourceLocation("p.yaml", 1))
@@ -504,6 +508,18 @@ def test_a_response_monitor_counts_the_ticks_since_the_trigger(within: int | Non
 ])
 def test_a_precedence_monitor_allows_the_trigger_only_once_the_response_held(states: str, expected: str) -> None:
     p = Property("n", K.PRECEDENCE, "", None, Name("P"), Name("Q"), None, (), SourceLocation("p.yaml", 1))
+    assert statuses(p, states) == expected
+
+
+@pytest.mark.parametrize("kind, states, expected", [
+    (K.INVARIANT, "P D", "ss"),    # no formula is read in a tick that never returns
+    (K.NEVER, "- D", "ss"),
+    (K.EVENTUALLY, "- D", "pp"),
+    (K.EVENTUALLY, "P D", "ss"),
+])
+def test_a_tick_that_never_returns_keeps_what_a_monitor_had_and_owes_what_it_owed(kind: K, states: str,
+                                                                                 expected: str) -> None:
+    p = Property("d", kind, "", Name("P"), None, None, None, (), SourceLocation("p.yaml", 1))
     assert statuses(p, states) == expected
 
 

@@ -63,15 +63,38 @@ def test_a_trace_round_trips_through_json_lines(tmp_path: Path) -> None:
 
 
 def test_a_lasso_round_trips_with_its_loop_start(tmp_path: Path) -> None:
+    # the grasp runs at least one tick: every retry starts a new tick (no tick that never returns)
     t = tree('<RetryUntilSuccessful num_attempts="-1"><Grasp name="grasp"/></RetryUntilSuccessful>')
-    system = System(t, bind(t, {"Grasp": contract("Grasp", outcomes=[("SUCCESS", None, [("held", "true")]),
-                                                                     ("FAILURE", None, [])])}, [boolean("held")]))
+    system = System(t, bind(t, {"Grasp": contract("Grasp", min_ticks=1,
+                                                  outcomes=[("SUCCESS", None, [("held", "true")]),
+                                                            ("FAILURE", None, [])])}, [boolean("held")]))
     trace = violated(system, prop(K.EVENTUALLY, "held", formula_text="held"))
     assert trace.loop_start is not None
     write_jsonl(trace, tmp_path / "lasso.jsonl")
     again = read_jsonl(tmp_path / "lasso.jsonl")
     assert again == trace and replay(again, system, prop(K.EVENTUALLY, "held", formula_text="held")).confirmed
     assert "loop starts here" in render_text(again, t)
+
+
+def test_a_tick_that_never_returns_round_trips_and_replays_as_the_end_of_the_trace(tmp_path: Path) -> None:
+    # a grasp that may fail at once, retried forever: BT.CPP re-ticks it inside one tickOnce
+    t = tree('<RetryUntilSuccessful num_attempts="-1"><Grasp name="grasp"/></RetryUntilSuccessful>')
+    system = System(t, bind(t, {"Grasp": contract("Grasp", can_run=False,
+                                                  outcomes=[("SUCCESS", None, [("held", "true")]),
+                                                            ("FAILURE", None, [])])}, [boolean("held")]))
+    eventually = prop(K.EVENTUALLY, "held", formula_text="held")
+    trace = violated(system, eventually)
+    assert trace.loop_start is None and trace.steps[-1].never_returns and len(trace.steps) == 2
+    assert [e.outcome for e in trace.steps[-1].events] == ["F", "F"]  # the second pass starts as the first
+    write_jsonl(trace, tmp_path / "diverged.jsonl")
+    again = read_jsonl(tmp_path / "diverged.jsonl")
+    assert again == trace and replay(again, system, eventually).confirmed
+    assert "tick 1 never returns" in render_text(again, t)
+    # a trace that says the tick returned does not replay
+    returned = dataclasses.replace(trace, steps=trace.steps[:-1] + (dataclasses.replace(trace.steps[-1],
+                                                                                          never_returns=False),))
+    with pytest.raises(ReplayError, match="never returns"):
+        replay(returned, system, eventually)
 
 
 def test_the_writer_flushes_every_line(tmp_path: Path) -> None:
@@ -162,8 +185,9 @@ def test_replay_does_not_confirm_a_trace_that_satisfies_the_property() -> None:
 
 def test_replay_checks_that_a_lasso_really_loops_and_is_fair() -> None:
     t = tree('<RetryUntilSuccessful num_attempts="-1"><Grasp name="grasp"/></RetryUntilSuccessful>')
-    system = System(t, bind(t, {"Grasp": contract("Grasp", outcomes=[("SUCCESS", None, [("held", "true")]),
-                                                                     ("FAILURE", None, [])])}, [boolean("held")]))
+    system = System(t, bind(t, {"Grasp": contract("Grasp", min_ticks=1,
+                                                  outcomes=[("SUCCESS", None, [("held", "true")]),
+                                                            ("FAILURE", None, [])])}, [boolean("held")]))
     p = prop(K.EVENTUALLY, formula_text="held")
     trace = violated(system, p)
     assert trace.loop_start is not None

@@ -192,7 +192,7 @@ def test_property_formulas_read_observables_by_node_name_or_uid() -> None:
 
 def test_the_tick_counter_is_exact_up_to_the_cap_that_the_properties_need() -> None:
     p = prop(PropertyKind.NEVER, formula_text="tick > 3 && root == FAILURE")
-    assert tick_cap_for([p]) == 5
+    assert tick_cap_for([p]) == 3  # tick > 3 settles at tick 4: exact up to 3
     t = tree('<A1 name="a"/>')
     system = System(t, bind(t, {}), tick_cap=2)
     state = walk(system, system.initial_states()[0], "a:R", "a:R", "a:R", "a:R")
@@ -230,19 +230,25 @@ def test_exactly_once_mode_is_passed_to_the_engine() -> None:
     assert outcomes_of(exactly, exactly.initial_states()[0]) == ["a:S", "a:F", "a:R"]
 
 
-def test_a_tick_whose_passes_can_repeat_forever_is_explored_through_its_ends() -> None:
+def test_a_tick_whose_passes_can_repeat_forever_is_explored_through_its_ends_and_its_divergence() -> None:
     # RetryUntilSuccessful(-1) yields after each synchronous failure: tickOnce re-ticks it
-    # at once, so one tick may fail any number of times before the grasp runs or succeeds
+    # at once, so one tick may fail any number of times before the grasp runs or succeeds,
+    # or fail forever (BT.CPP hangs in that tickOnce): a state of its own, a sink
     t = tree('<RetryUntilSuccessful num_attempts="-1"><Grasp name="grasp"/></RetryUntilSuccessful>')
     system = System(t, bind(t, {"Grasp": contract("Grasp", outcomes=[("SUCCESS", None, []), ("FAILURE", None, [])])}))
     steps = system.successors(system.initial_states()[0])
-    assert sorted({(after.observation.root, len(choices.leaves)) for choices, after in steps}) == [
+    ends = [(choices, after) for choices, after in steps if not after.observation.diverged]
+    assert sorted({(after.observation.root, len(choices.leaves)) for choices, after in ends}) == [
         (Status.RUNNING, 1), (Status.RUNNING, 2), (Status.SUCCESS, 1), (Status.SUCCESS, 2)]
-    assert system.endless_ticks
+    [(choices, diverged)] = [(c, after) for c, after in steps if after.observation.diverged]
+    assert [leaf.outcome for leaf in choices.leaves] == ["F", "F"]  # the second pass starts as the first did
+    assert diverged.observation.ticked == {2} and not diverged.observation.succeeded  # what the loop ticks
+    assert system.successors(diverged) == [(Choices((), ()), diverged)]
+    assert system.step_result(system.initial_states()[0], choices)[0] == diverged
 
 
-def test_a_tick_that_can_never_return_is_an_error() -> None:
+def test_a_tick_that_can_never_return_has_only_the_divergence_as_its_successor() -> None:
     t = tree('<Repeat num_cycles="-1"><AlwaysSuccess/></Repeat>')
     system = System(t, bind(t, {}))
-    with pytest.raises(CarveError, match="the root tick never returns"):
-        system.successors(system.initial_states()[0])
+    [(choices, after)] = system.successors(system.initial_states()[0])
+    assert after.observation.diverged and choices == Choices((), ())

@@ -131,6 +131,15 @@ def ts_successors(ts: TransitionSystem, values: Values, limit: int = 5000) -> tu
     return found, error, overflow
 
 
+def ts_diverges(ts: TransitionSystem, values: Values) -> bool:
+    """Whether some inputs make the tick from ``values`` never return (its passes repeat)."""
+    inp = ts.input_consts()
+    fixed = {name: (z3.BoolVal(value) if isinstance(value, bool) else z3.IntVal(value)) for name, value in values.items()}
+    solver = z3.Solver()
+    solver.add(z3.simplify(ts.at(ts.divergence_formula, fixed, inp)), ts.input_domain(inp))
+    return bool(solver.check() == z3.sat)
+
+
 def reachable_states(system: System, rng: random.Random, walks: int = 3, depth: int = 4) -> list[SystemState]:
     """A few states on random walks from the initial states (the initial ones included)."""
     seen: list[SystemState] = []
@@ -141,8 +150,10 @@ def reachable_states(system: System, rng: random.Random, walks: int = 3, depth: 
     for _ in range(walks):
         state = rng.choice(initial)
         for _ in range(depth):
-            successors = system.successors(state)
-            state = rng.choice(successors)[1]
+            successors = [after for _, after in system.successors(state) if not after.observation.diverged]
+            if not successors:
+                break
+            state = rng.choice(successors)
             if state not in seen:
                 seen.append(state)
     return seen

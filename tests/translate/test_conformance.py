@@ -20,7 +20,8 @@ from carve.errors import CarveError
 from carve.runtime.machine import TickMode
 from carve.translate import TransitionSystem, translate
 from tests.translate.gen import Case, cases
-from tests.translate.harness import describe_difference, encode, frozen, reachable_states, ts_successors
+from tests.translate.harness import (describe_difference, encode, frozen, reachable_states, ts_diverges,
+                                     ts_successors)
 
 MODES = st.sampled_from([TickMode.ONCE, TickMode.EXACTLY])
 #: CARVE_LONG_TESTS=1 runs ten times as many random cases.
@@ -39,11 +40,14 @@ def check_case(case: Case, mode: TickMode, rng: random.Random, walks: int = 3, d
     compared = 0
     for state in states:
         try:
-            want = {frozen(encode(ts or _ts(case, mode, passes), system, after))
-                    for _, after in system.successors(state)}
+            steps = system.successors(state)
             raised = False
         except CarveError:
-            want, raised = set(), True
+            steps, raised = [], True
+        # the TS has no successor for a tick that never returns: its divergence formula says it
+        diverges = any(after.observation.diverged for _, after in steps)
+        want = {frozen(encode(ts or _ts(case, mode, passes), system, after))
+                for _, after in steps if not after.observation.diverged}
         for attempt in range(4):
             if ts is None:
                 ts = _ts(case, mode, passes)
@@ -52,16 +56,18 @@ def check_case(case: Case, mode: TickMode, rng: random.Random, walks: int = 3, d
                 break
             passes = ts.passes * 2
             ts = None
-            want = {frozen(encode(_ts(case, mode, passes), system, after)) for _, after in system.successors(state)}
+            want = {frozen(encode(_ts(case, mode, passes), system, after)) for _, after in steps
+                    if not after.observation.diverged}
         assert ts is not None
-        if raised:
-            # the System raises where BT.CPP would (an error), or where every tickOnce loops forever
-            # (then the TS has no successor at all)
-            assert error or overflow or not got, f"the System raises from {state}, the TS has no error step"
+        if raised:  # the System raises where BT.CPP would (an error)
+            assert error or overflow, f"the System raises from {state}, the TS has no error step"
             continue
         assert not error, f"the TS has an error step from {state}, the System does not raise"
         assert not overflow, "tickOnce needs more passes than unrolled (the System's tick ends)"
         assert got == want, describe_difference(case.tree, got, want)
+        assert ts_diverges(ts, encode(ts, system, state)) == diverges, \
+            f"from {state} the System's tick {'may' if diverges else 'cannot'} never return, the TS's " \
+            f"{'cannot' if diverges else 'may'}"
         compared += 1
     return compared
 

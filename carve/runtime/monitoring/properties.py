@@ -69,6 +69,10 @@ class RunView:
     def root(self) -> int:
         return self.facts.root
 
+    @property
+    def diverged(self) -> bool:
+        return False  # a run's tick that never returns stops the run (the engine's pass limit)
+
 
 class PropertyMonitors:
     """A monitor per property of ``properties``, with its verdict on ``board``."""
