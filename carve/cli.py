@@ -26,6 +26,7 @@ def _tick(args: argparse.Namespace) -> int:
 
 
 def _lint(args: argparse.Namespace) -> int:
+    from carve.check.lints import tree_lints
     from carve.model.xml_loader import load_tree
     from carve.runtime.engine import Engine
 
@@ -42,6 +43,8 @@ def _lint(args: argparse.Namespace) -> int:
         print(f"{path}: ok: {len(tree.nodes)} nodes, main tree '{tree.main_tree_id}'")
         if external:
             print(f"{path}: note: leaves without a model, behaviour from contracts or skills: {', '.join(external)}")
+        for warning in tree_lints(tree):
+            print(warning)
     return status
 
 

@@ -5,6 +5,15 @@
   under a Fallback this means the earlier children always succeed, so the later ones
   are dead.
 - ``no-contract``: a leaf without a contract (carve assumed "anything may happen").
+- ``tick-never-returns``: a reachable tickOnce whose wake-up passes can repeat forever
+  (BT.CPP hangs in it; e.g. RetryUntilSuccessful of -1 attempts over a leaf that may fail
+  at once), reported at the innermost Repeat/RetryUntilSuccessful around the leaves of
+  the repeating passes (else at their nearest common ancestor); found by the same
+  exploration as ``never-ticked``.
+- ``retry-forever-at-once`` (``carve lint``, from the tree alone): a Repeat or
+  RetryUntilSuccessful of -1 cycles/attempts whose child may finish in the tick it starts
+  (its first leaf is not a Sleep or Delay that waits): without contracts nothing says the
+  child ever returns RUNNING, and then the tickOnce may never return.
 - ``read-never-written``: a blackboard entry the tree reads that nothing in the tree
   writes: no script, output port, SetBlackboard or contract effect (only its declared
   initial value sets it — often a forgotten writer, or an input that belongs in a port).
@@ -31,7 +40,7 @@ LINT_TIMEOUT_S = 5.0
 
 @dataclass(frozen=True, slots=True)
 class Lint:
-    rule: str  # never-ticked | no-contract | read-never-written
+    rule: str  # never-ticked | no-contract | read-never-written | tick-never-returns
     message: str
     location: SourceLocation
 
@@ -69,7 +78,7 @@ def _never_ticked(tree: Tree, system: System, max_states: int, timeout_s: float)
     except LimitReached:
         return []  # too big to tell: no guesses
     ticked = system.ever_ticked
-    lints = []
+    lints = [_never_returns(tree, leaves) for leaves in sorted(system.ever_diverged, key=sorted)]
     for node in tree.nodes:
         parent = _parent(tree, node)
         if node.uid in ticked or (parent is not None and parent.uid not in ticked):
@@ -81,6 +90,62 @@ def _never_ticked(tree: Tree, system: System, max_states: int, timeout_s: float)
             message = f"{node.name} is never ticked in any reachable run"
         lints.append(Lint("never-ticked", message, node.location))
     return lints
+
+
+_LOOPS = ("Repeat", "RetryUntilSuccessful")
+_LOOP_PORTS = {"Repeat": "num_cycles", "RetryUntilSuccessful": "num_attempts"}
+_WAITS = {"Sleep": "msec", "Delay": "delay_msec"}
+_ALL_CHILDREN = ("Parallel", "ParallelAll")
+
+
+def tree_lints(tree: Tree) -> list[Lint]:
+    """The lints that need only the tree (``carve lint``)."""
+    found = []
+    for node in tree.nodes:
+        port = _LOOP_PORTS.get(node.id)
+        value = node.port(port) if port is not None else None
+        if value is None or value.kind is not PortKind.LITERAL or value.text.strip() != "-1":
+            continue
+        if _may_finish_at_once(node.children[0]):
+            found.append(Lint("retry-forever-at-once",
+                              f"{node.name} ({node.id}, {port}=-1) re-ticks its child at once whenever it finishes "
+                              "in the tick it started, within the same tickOnce: if it always does, the tick never "
+                              "returns (BT.CPP hangs); carve verify checks it against the contracts",
+                              node.location))
+    return found
+
+
+def _may_finish_at_once(node: Node) -> bool:
+    """Whether ``node`` may return SUCCESS or FAILURE in the tick that starts it."""
+    wait = _WAITS.get(node.id)
+    if wait is not None:
+        value = node.port(wait)
+        return value is None or value.kind is not PortKind.LITERAL or value.text.strip() in ("0", "")
+    if not node.children:
+        return True  # a leaf: only a contract could say it always runs first
+    if node.id in _ALL_CHILDREN:
+        return all(_may_finish_at_once(child) for child in node.children)
+    return _may_finish_at_once(node.children[0])
+
+
+def _never_returns(tree: Tree, leaves: frozenset[int]) -> Lint:
+    paths = [_ancestors(tree, tree.node(uid)) for uid in sorted(leaves)] or [[tree.root]]
+    common = [node for node in paths[0] if all(node in path for path in paths[1:])]
+    loop = next((node for node in reversed(common) if node.id in _LOOPS), common[-1])
+    names = ", ".join(tree.node(uid).name for uid in sorted(leaves)) or "no leaf"
+    return Lint("tick-never-returns", f"a tick may never return: {loop.name} can re-tick its children forever within "
+                                      f"one tickOnce ({names} answering at once the same way every time), and BT.CPP "
+                                      "hangs in such a tick", loop.location)
+
+
+def _ancestors(tree: Tree, node: Node) -> list[Node]:
+    """The root first, ``node`` last."""
+    path = [node]
+    parent = _parent(tree, node)
+    while parent is not None:
+        path.append(parent)
+        parent = _parent(tree, parent)
+    return path[::-1]
 
 
 def _parent(tree: Tree, node: Node) -> Node | None:

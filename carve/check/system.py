@@ -487,7 +487,8 @@ class System:
     ticks (timers read it); ``tick_cap`` how far the ``tick`` observable is exact;
     ``observed`` what states keep of their tick's observation (default: everything).
     ``ever_ticked`` collects every node ticked by any step computed so far, whatever is
-    observed.
+    observed, and ``ever_diverged`` the leaves of the repeating passes of every tick found
+    that never returns.
     """
 
     def __init__(self, tree: Tree, bound: BoundModel, mode: TickMode = TickMode.ONCE, period_ms: int = 100, *,
@@ -495,6 +496,8 @@ class System:
         self.tree = tree
         self.observed = observed
         self.ever_ticked: set[int] = set()
+        #: the leaves ticked in the repeating passes of every tick found that never returns
+        self.ever_diverged: set[frozenset[int]] = set()
         self.bound = bound
         self.mode = mode
         self.period_ms = period_ms
@@ -643,6 +646,7 @@ class System:
         """The state of a run whose next tick from ``state`` never returns (a sink)."""
         loop = repeat.records[repeat.loop_from:]
         ticked = frozenset(record.uid for record in loop if record.outcome != "H")
+        self.ever_diverged.add(ticked)
         succeeded = frozenset(record.uid for record in loop if record.outcome == "S")
         kept = self.observed.nodes
         if kept is not None:

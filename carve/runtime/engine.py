@@ -14,7 +14,7 @@ from typing import Mapping
 from carve.errors import CarveError
 from carve.model.ir import Node, Tree
 from carve.runtime.blackboard import ScopeResolver
-from carve.runtime.machine import HALTED, LeafEvent, Leaves, Machine, TickError, TickMode
+from carve.runtime.machine import HALTED, EndlessTick, LeafEvent, Leaves, Machine, TickError, TickMode
 from carve.runtime.nodes.base import Runner
 from carve.runtime.nodes.leaves import ExternalLeafRunner
 from carve.runtime.nodes.timers import TimerRunner
@@ -130,8 +130,11 @@ class Engine:
                         break
                     m.wake_up = False
                     if len(passes) >= self.max_passes:
-                        raise TickError(f"tickOnce did not return after {self.max_passes} passes", root.node.location,
-                                        expected="a tree that stops re-ticking itself (BT.CPP would loop forever)")
+                        raise EndlessTick(f"this tick never returns: tickOnce re-ticked the tree {self.max_passes} "
+                                          "times on its wake-up signal (BT.CPP would loop in it forever)",
+                                          root.node.location,
+                                          expected="a tree that stops re-ticking itself (e.g. no Repeat or "
+                                                   "RetryUntilSuccessful of -1 over a child that finishes at once)")
                     status = root.execute()
                     passes.append(self._take_events())
             else:
@@ -171,6 +174,20 @@ class Engine:
             memory[runner.uid] = runner.shift_clock(memory[runner.uid], by_ms)
         return TreeState(state.status, tuple(memory), state.blackboard, state.now_ms - by_ms, state.wake_up,
                          state.ticks)
+
+    def halt_after_error(self, leaves: Leaves) -> tuple[LeafEvent, ...]:
+        """After :meth:`step` raised: halt the whole tree as the failed tick left it, so that
+        no leaf it started (or had running) keeps running; that state is not kept."""
+        m = self.machine
+        m.leaves = leaves
+        try:
+            self.root.halt_node()
+            for runner in self.runners:
+                runner.halt_node()
+        finally:
+            m.leaves = None
+        names = self.names
+        return tuple(LeafEvent(uid, names[uid], _OUTCOME[code]) for uid, code in self._take_events())
 
     def storage_key(self, key: str, scope: int = 0) -> str:
         """Where the entry ``key`` of a scope (0 = root blackboard) is stored."""

@@ -38,7 +38,7 @@ from typing import Callable, Protocol, Sequence
 from carve.model.ir import Tree
 from carve.runtime.clock import Clock, SimulatedClock, WallClock
 from carve.runtime.engine import Engine, TickResult
-from carve.runtime.machine import LeafEvent, Leaves, TickMode
+from carve.runtime.machine import LeafEvent, Leaves, TickError, TickMode
 from carve.runtime.state import TreeState, Value
 from carve.runtime.status import Status
 
@@ -136,6 +136,11 @@ class Executor:
                     begin_tick()
                 try:
                     state, result = engine.step(state.with_time(now_ms), self.leaves, self.mode)
+                except TickError:  # BT.CPP would throw (or hang): nothing the tick started keeps running
+                    events = engine.halt_after_error(self.leaves)
+                    for observer in self.observers:
+                        observer.on_halt(tick, events)
+                    raise
                 finally:
                     if end_tick is not None:
                         end_tick()

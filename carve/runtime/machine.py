@@ -37,6 +37,11 @@ class TickError(CarveError):
     """The tree cannot be ticked further (BT.CPP would throw), at a node's XML line."""
 
 
+class EndlessTick(TickError):
+    """A tickOnce that re-ticked the tree more times than the engine allows: BT.CPP would
+    never return from it."""
+
+
 class LeafContext(Protocol):
     """What a leaf's behaviour may read and write while it is ticked or halted."""
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from carve.check.lints import lint
+from carve.check.lints import lint, tree_lints
 from carve.check.system import System
 from carve.model.properties_yaml import load_for_tree
 from carve.model.xml_loader import load_tree
@@ -70,3 +70,29 @@ def test_the_never_ticked_lint_gives_up_within_its_time_limit_on_a_tick_that_bra
     assert time.monotonic() - start < 5
     assert not any("never-ticked" in str(item) for item in found)
     assert any("s0 (Skill) has no contract" in str(item) for item in found)  # the other lints still report
+
+
+def test_a_retry_forever_over_a_leaf_that_may_fail_at_once_is_a_tick_that_may_never_return(tmp_path: Path) -> None:
+    # Work always succeeds at once: the Repeat re-ticks it in the same tickOnce forever
+    found = _lints(tmp_path, '<Repeat name="forever" num_cycles="-1"><Work name="work"/></Repeat>')
+    assert any("a tick may never return: forever can re-tick its children forever" in text and ":2:" in text and
+               "[tick-never-returns]" in text for text in found), found
+
+
+def test_a_retry_forever_whose_child_always_runs_first_returns_every_tick(tmp_path: Path) -> None:
+    found = _lints(tmp_path, '<Repeat name="forever" num_cycles="-1"><Sequence><Sleep msec="100"/>'
+                             '<Work name="work"/></Sequence></Repeat>')
+    assert not any("tick-never-returns" in text for text in found), found
+
+
+def test_carve_lint_warns_about_a_retry_forever_from_the_tree_alone(tmp_path: Path) -> None:
+    (tmp_path / "t.xml").write_text('<root BTCPP_format="4"><BehaviorTree ID="M">\n<RetryUntilSuccessful '
+                                    'name="again" num_attempts="-1"><Grasp/></RetryUntilSuccessful>\n'
+                                    '</BehaviorTree></root>')
+    (tmp_path / "ok.xml").write_text('<root BTCPP_format="4"><BehaviorTree ID="M">\n<RetryUntilSuccessful '
+                                     'num_attempts="-1"><Delay delay_msec="200"><Grasp/></Delay>'
+                                     '</RetryUntilSuccessful>\n</BehaviorTree></root>')
+    warnings = [str(w) for w in tree_lints(load_tree(tmp_path / "t.xml"))]
+    assert len(warnings) == 1 and ":2: warning: again (RetryUntilSuccessful, num_attempts=-1)" in warnings[0]
+    assert "[retry-forever-at-once]" in warnings[0]
+    assert tree_lints(load_tree(tmp_path / "ok.xml")) == []

@@ -86,9 +86,9 @@ def test_precondition_returns_its_else_status_when_the_script_is_false() -> None
 def test_repeat_forever_over_a_synchronous_child_is_reported_instead_of_hanging() -> None:
     import pytest
 
-    from carve.runtime.machine import TickError
+    from carve.runtime.machine import EndlessTick
 
-    with pytest.raises(TickError, match="tickOnce did not return after 10000 passes"):
+    with pytest.raises(EndlessTick, match="this tick never returns: tickOnce re-ticked the tree 10000 times"):
         trace('<Repeat num_cycles="-1"><A name="a"/></Repeat>', "default: S", 1)
 
 

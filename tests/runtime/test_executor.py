@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import threading
 
+import pytest
+
 from carve.runtime.clock import WallClock
 from carve.runtime.executor import Executor, TickRecord
-from carve.runtime.machine import LeafEvent
+from carve.runtime.machine import EndlessTick, LeafEvent
 from carve.runtime.scripted import ScriptedLeaves, parse_script_text
 from tests.runtime.trees import tree
 
@@ -106,3 +108,16 @@ def test_on_the_wall_clock_the_garbage_collector_runs_between_ticks_only_and_is_
     assert wall.enabled == [False] * 4 and gc.isenabled() and gc.get_freeze_count() == 0
     Executor(tree('<A name="go"/>'), ScriptedLeaves(parse_script_text("go: R, S")), observers=[simulated]).run()
     assert simulated.enabled == [True, True]
+
+
+def test_a_tick_that_never_returns_is_reported_and_leaves_nothing_running() -> None:
+    # move starts RUNNING in tick 2; in the same tick the retry re-ticks a grasp that fails at
+    # once, forever: BT.CPP hangs there, carve stops and halts what the tick had started
+    recorder = Recorder()
+    body = ('<Sequence><A name="wait"/><Parallel success_count="2"><A name="move"/><RetryUntilSuccessful '
+            'num_attempts="-1"><A name="grasp"/></RetryUntilSuccessful></Parallel></Sequence>')
+    executor = Executor(tree(body), ScriptedLeaves(parse_script_text("wait: S\nmove: R *\ngrasp: F *")),
+                        observers=[recorder])
+    with pytest.raises(EndlessTick, match="this tick never returns: tickOnce re-ticked the tree"):
+        executor.run()
+    assert recorder.halts == ["move:H"]
