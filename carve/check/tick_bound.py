@@ -279,7 +279,7 @@ class _Analysis:
             case BoolLiteral(value=v):
                 return _fixed(0, ONE if v else ZERO, True)
             case IntLiteral(value=v):
-                return _fixed(0, _point(float(v)), True)
+                return _fixed(0, _point(float(v)) if abs(v) < 2 ** 1000 else ANY, True)
             case FloatLiteral(value=v):
                 return _fixed(0, _point(v), v.is_integer())
             case StringLiteral(value=v):
