@@ -129,6 +129,8 @@ def bmc(ts: TransitionSystem, *, max_depth: int, deadline: Deadline | None = Non
     solver.add(ts.init(unroller.state(0)))
     solver.add(ts.domain(unroller.state(0)))
     for k in range(max_depth + 1):
+        if deadline is not None and deadline.expired():  # before unrolling more
+            return Outcome(Answer.UNKNOWN, None, max(k - 1, 0), "timeout")
         v = unroller.state(k)
         goal = z3.Or(goal_of(ts, v, target), ts.fault(v))
         if k >= start:

@@ -143,6 +143,8 @@ def kinduction(ts: TransitionSystem, *, max_k: int, deadline: Deadline | None = 
     step.solver.add(ts.domain(step.unroller.state(0)))
     step.solver.add(ts.at(strengthening, step.unroller.state(0)))
     for k in range(max_k + 1):
+        if deadline is not None and deadline.expired():  # before unrolling more
+            return Outcome(Answer.UNKNOWN, None, max(k - 1, 0), "timeout")
         # base case: no path of k ticks to ¬P
         v = base_unroller.state(k)
         bad = z3.Not(_good(ts, v, target))

@@ -82,7 +82,8 @@ class TranslationTimedOut(Unsupported):
     """The translation ran past the property's deadline: UNKNOWN, as for what is unsupported."""
 
     def __init__(self, seconds: float | None) -> None:
-        Exception.__init__(self, f"timed out after {seconds or 0:g} s (translating)")
+        shown = f"{seconds or 0:.2f}".rstrip("0").rstrip(".")
+        Exception.__init__(self, f"timed out after {shown} s (translating)")
         self.construct = "translating"
 
 
@@ -234,6 +235,8 @@ class _Check:
                ) -> CheckResult:
         """Run an engine (again after an overflow) and turn its outcome into a verdict."""
         while True:
+            if self.deadline.expired():  # an engine started after the deadline does nothing
+                return self.result(Verdict.UNKNOWN, engine, "timeout")
             try:
                 outcome = run()
             except TranslationTimedOut as timed_out:  # translating again, with more passes
@@ -287,6 +290,8 @@ class _Check:
         """k-induction for k <= :data:`AUTO_PLAIN_K` without lemmas, on a share of the
         budget: quick for a property that is (nearly) inductive on its own."""
         remaining = self.deadline.remaining()
+        if remaining is not None and remaining <= 0.0:
+            return self.result(Verdict.UNKNOWN, "kind", "timeout")
         budget = Deadline(None if remaining is None else remaining * AUTO_PLAIN_SHARE)
         problem = liveness_to_safety(self.ts()) if self.liveness else self.ts()
         return self.decide(lambda: kinduction(problem, max_k=AUTO_PLAIN_K, deadline=budget, target=self.reachable,
@@ -297,6 +302,8 @@ class _Check:
         """PROVED by induction on an abstraction (:func:`local_induction`), on a share of the budget;
         ``checked_ticks`` ticks from the start were found free of violations and faults."""
         remaining = self.deadline.remaining()
+        if remaining is not None and remaining <= 0.0:
+            return None
         budget = Deadline(None if remaining is None else remaining * AUTO_LOCAL_SHARE)
         ts = self.ts()
         proof = local_induction(ts, max_k=AUTO_PLAIN_K, checked_ticks=checked_ticks, deadline=budget, from_k=from_k)
@@ -368,7 +375,8 @@ class _Check:
                 if local is not None:
                     return renamed(local, "auto:kind")
                 asked_k = 1
-        quick = Deadline(min((timeout_s or 60.0) * AUTO_BMC_SHARE, self.deadline.remaining() or 1e9))
+        remaining = self.deadline.remaining()  # 0.0 once spent: the quick run gets no more
+        quick = Deadline(min((timeout_s or 60.0) * AUTO_BMC_SHARE, 1e9 if remaining is None else remaining))
         found = self.bmc(max_depth=AUTO_BMC_DEPTH, deadline=quick)
         if found.verdict in (Verdict.VIOLATED,) or (self.reachable and found.verdict is Verdict.PROVED):
             return renamed(found, "auto:bmc")

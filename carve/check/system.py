@@ -469,8 +469,9 @@ def _observed_nodes(tree: Tree, expr: Expr) -> set[int]:
 
 # --- the system --------------------------------------------------------------------------------
 
-#: :meth:`System.successors` calls its ``poll`` after this many runs of the tick.
-POLL_RUNS = 64
+#: :meth:`System.successors` calls its ``poll`` after this many runs of the tick (every
+#: run: one run of a big tree's tick takes milliseconds, a poll reads the clock).
+POLL_RUNS = 1
 
 
 @dataclass

@@ -94,8 +94,8 @@ properties:
     never: halted(work) && tick <= 5
   - name: halted_at_tick_3
     reachable: halted(work) && tick == 3
-  - name: halted_by_tick_3
-    reachable: halted(work) && tick <= 3
+  - name: work_runs_alone
+    reachable: running(work) && !running(limit)
 """
 
 
@@ -156,10 +156,10 @@ def test_a_reached_property_prints_reachable_with_its_witness_and_passes(
 @pytest.mark.parametrize("engine", ["auto", "explicit", "kind", "pdr"])
 def test_an_unreached_property_prints_unreachable_and_fails_on_every_engine(
         engine: str, timeout_tree: list[str], capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["verify", *timeout_tree, "--property", "halted_by_tick_3", "--engine", engine,
+    assert main(["verify", *timeout_tree, "--property", "work_runs_alone", "--engine", engine,
                  "--timeout", "20"]) == 1
     out = capsys.readouterr().out
-    assert out.startswith("UNREACHABLE halted_by_tick_3  [") and "(no reachable state satisfies the formula" in out
+    assert out.startswith("UNREACHABLE work_runs_alone  [") and "(no reachable state satisfies the formula" in out
     assert "VIOLATED" not in out
 
 
