@@ -9,8 +9,11 @@ replay (``tests/check/fuzz/oracle.py``). Cases with findings are saved (the inpu
 concrete run as a trace ``carve replay`` reads, FINDINGS.txt) under ``--out``.
 
     python benchmarks/soundness_fuzz.py --cases 200 [--seed 1] [--engines explicit,auto]
-        [--timeout 2] [--runs 40] [--ticks 60] [--out /tmp/fuzz_findings] [--known]
-        [--max-seconds 1400]
+        [--timeout 2] [--runs 30] [--ticks 60] [--out /tmp/fuzz_findings] [--known]
+        [--symbolic-only] [--shrink] [--max-seconds 1400]
+
+``--engines`` also takes ``auto-symbolic``: ``auto`` without its explicit first step
+(effect induction, localized induction, BMC, PDR on every property).
 """
 
 from __future__ import annotations
@@ -31,7 +34,13 @@ from tests.check.fuzz.campaign import CaseReport, RunPlan, check_case, describe,
 from tests.check.fuzz.draw import RandomDraw  # noqa: E402
 from tests.check.fuzz.generate import generate  # noqa: E402
 from tests.check.fuzz.known import KNOWN_CASES  # noqa: E402
-from tests.check.fuzz.oracle import ENGINES  # noqa: E402
+from tests.check.fuzz.oracle import ENGINES, EngineVerdict  # noqa: E402
+
+
+def _refutes(verdict: EngineVerdict | None) -> bool:
+    """A counterexample (or a reachable formula's witness) comes with the verdict."""
+    return verdict is not None and verdict.result is not None and verdict.result.trace is not None and \
+        verdict.label in ("VIOLATED", "REACHABLE")
 
 
 def main() -> int:
@@ -45,6 +54,8 @@ def main() -> int:
     parser.add_argument("--ticks", type=int, default=60, help="root ticks per concrete run (default 60)")
     parser.add_argument("--out", default="/tmp/fuzz_findings", help="where cases with findings are saved")
     parser.add_argument("--known", action="store_true", help="also run the known seed cases first")
+    parser.add_argument("--symbolic-only", action="store_true",
+                        help="only cases the symbolic engines translate (no Nav2 nodes, no '/' in formulas)")
     parser.add_argument("--max-seconds", type=float, default=None, help="stop starting cases after this long")
     parser.add_argument("--quiet", action="store_true", help="no line per case with findings")
     parser.add_argument("--shrink", action="store_true", help="also save a minimal case per contradicted property "
@@ -67,7 +78,7 @@ def main() -> int:
     model_rejections = 0
     runtime_rejections = collections.Counter[str]()
     saved: list[Path] = []
-    engine_seconds = collections.Counter[str]()
+    engine_seconds: dict[str, float] = collections.defaultdict(float)
     refuted = 0  # properties some engine refuted with a counterexample that replays (reachable: reached)
     refuted_with_fact = 0  # ... of which the concrete runs established a fact too
 
@@ -82,7 +93,8 @@ def main() -> int:
                 break
             if known is None:
                 index = int(label.rsplit("_c", 1)[1])
-                files = generate(RandomDraw(random.Random(args.seed * 1_000_000 + index)), label)
+                files = generate(RandomDraw(random.Random(args.seed * 1_000_000 + index)), label,
+                                 True if args.symbolic_only else None)
             else:
                 files = known  # type: ignore[assignment]
             report: CaseReport = check_case(files, engines, args.timeout, plan,
@@ -98,9 +110,8 @@ def main() -> int:
                     engine_seconds[engine] += verdict.seconds
             unreplayable = {(c.engine, c.prop) for c in report.contradictions if c.kind == "unreplayable"}
             for name in report.properties:
-                if any(answers.get(name) is not None and answers[name].result is not None and
-                       answers[name].result.trace is not None and (engine, name) not in unreplayable and
-                       answers[name].label in ("VIOLATED", "REACHABLE") for engine, answers in report.verdicts.items()):
+                if any(_refutes(answers.get(name)) and (engine, name) not in unreplayable
+                       for engine, answers in report.verdicts.items()):
                     refuted += 1
                     refuted_with_fact += name in report.facts
             for c in report.contradictions:

@@ -22,9 +22,9 @@ from hypothesis import HealthCheck, Phase, example, given, settings
 from tests.check.fuzz.campaign import RunPlan, check_case, describe, save_case
 from tests.check.fuzz.concrete import ConcreteSystem
 from tests.check.fuzz.draw import RandomDraw
-from tests.check.fuzz.evidence import ENDLESS, REACHED, VIOLATED, facts
-from tests.check.fuzz.files import SystemFiles, load
-from tests.check.fuzz.generate import CONTRACTS_FILE, generate, systems
+from tests.check.fuzz.evidence import ENDLESS, REACHED, VIOLATED, Fact, facts
+from tests.check.fuzz.files import CONTRACTS_FILE, SystemFiles, load
+from tests.check.fuzz.generate import generate, systems
 from tests.check.fuzz.known import KNOWN_CASES
 from tests.check.fuzz.traces import model_rejects, runtime_rejects
 from carve.check.system import System
@@ -129,7 +129,7 @@ def test_the_concrete_runs_establish_the_known_violations(name: str, tmp_path: P
     files, prop = KNOWN_CASES[name]
     loaded = load(files, tmp_path)
     system = ConcreteSystem(loaded)
-    found = {}
+    found: dict[str, Fact] = {}
     for seed in range(40):
         for fact in facts(system, system.run(seed, 60, sticky=seed % 2 == 1), loaded.properties.properties):
             if fact.prop not in found or fact.tick < found[fact.prop].tick:

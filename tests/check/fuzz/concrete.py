@@ -12,9 +12,10 @@ A run also finds two kinds of infinite behaviour, which liveness verdicts are he
   tick did (tree, world, run counts). Taking the same answers again repeats the passes
   forever: BT.CPP never returns from that tickOnce. The run then tries the tick again
   with other answers, a few times, before it stops;
-- a **loop**: the state after tick j equals the state after tick i < j (in a tree
-  without clock-reading nodes, so that the absolute clock does not matter): the ticks
-  i+1..j can repeat forever.
+- a **loop**: the state after tick j equals the state after tick i < j, the times in
+  the memory of clock-reading nodes taken relative to the clock (every such node only
+  compares differences of times, so a state whose times are all shifted by the time
+  between i and j has the same future, shifted): the ticks i+1..j can repeat forever.
 """
 
 from __future__ import annotations
@@ -28,14 +29,19 @@ from carve.model.contracts import Contract
 from carve.runtime.engine import Engine, TickResult
 from carve.runtime.machine import TickMode
 from carve.runtime.state import TreeState, Value
-from carve.runtime.status import RUNNING, SUCCESS
+from carve.runtime.status import IDLE, RUNNING, SKIPPED, SUCCESS
 from carve.runtime.trace import EnvironmentChoice, LeafChoice
 from tests.check.fuzz.expressions import Evaluator, Names, NotEvaluable, OutOfDomain, Snapshot, coerce
 from tests.check.fuzz.files import LoadedSystem
 from tests.check.fuzz.leaves import ContractLeaves, NotAllowed, Policy, RandomPolicy, act_environment
 
-#: Node types whose memory holds times of the clock (beside those whose runner says so).
-CLOCK_NODES = frozenset({"Timeout", "Delay", "Sleep", "RateController", "SpeedController"})
+#: Node types whose memory holds times of the clock [ms]: where in the memory (None: the
+#: memory itself), as their runners document it. A clock reader not listed here turns
+#: loop detection off for the tree.
+CLOCK_FIELDS: dict[str, int | None] = {"Timeout": 2, "Delay": 2, "Sleep": None, "RateController": 0,
+                                       "SpeedController": 0}
+#: Clock nodes that restart their time when ticked while IDLE: an IDLE one's time is never read.
+RESTART_WHEN_IDLE = frozenset({"RateController", "SpeedController"})
 #: Passes of one tickOnce before the engine gives up (an endless tick is found long before).
 MAX_PASSES = 2_000
 #: Loops kept per repeated state: the latest earlier visits (a state met again and again
@@ -43,6 +49,29 @@ MAX_PASSES = 2_000
 LOOPS_PER_STATE = 3
 #: How often a tick that was endless is tried again with other answers.
 ENDLESS_RETRIES = 4
+
+
+_UNKNOWN_SHAPE = object()
+
+
+def _relative_times(memory: Hashable, field_index: int | None, now_ms: int, forget: bool = False) -> Hashable:
+    """A clock node's memory with its time (a deadline, a start) relative to ``now_ms``
+    (``forget``: a time the node will not read, left out)."""
+    def relative(value: object) -> object:
+        if value is None or forget:
+            return None
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return value - now_ms
+        return _UNKNOWN_SHAPE
+
+    if field_index is None:
+        return relative(memory)  # type: ignore[return-value]
+    if not isinstance(memory, tuple) or len(memory) <= field_index:
+        return _UNKNOWN_SHAPE
+    shifted = relative(memory[field_index])
+    if shifted is _UNKNOWN_SHAPE:
+        return _UNKNOWN_SHAPE
+    return memory[:field_index] + (shifted,) + memory[field_index + 1:]
 
 
 class EndlessTick(Exception):
@@ -93,8 +122,12 @@ class ConcreteSystem:
         self.resources = {uid: c.resources for uid, c in self.contracts.items() if c.resources}
         self.run_caps = {uid: c.max_ticks if c.max_ticks is not None else c.min_ticks
                          for uid, c in self.contracts.items()}
-        self.timeless = not any(node.id in CLOCK_NODES for node in self.tree.nodes) and \
-            not any(getattr(r, "reads_clock", False) for r in self.engine.runners)
+        self.clock_fields = {r.uid: CLOCK_FIELDS[r.node.id] for r in self.engine.runners
+                             if r.node.id in CLOCK_FIELDS}
+        self.restarting = frozenset(r.uid for r in self.engine.runners if r.node.id in RESTART_WHEN_IDLE)
+        #: loops can be told: every node that reads the clock keeps its times where we know
+        self.loops_known = all(r.node.id in CLOCK_FIELDS for r in self.engine.runners
+                               if getattr(r, "reads_clock", False))
         self._pass_hook: Callable[[], None] | None = None
         root = self.engine.root
         inner = root.execute
@@ -124,11 +157,14 @@ class ConcreteSystem:
                  violations: tuple[int, ...]) -> Snapshot:
         returned: dict[int, int] = {}
         succeeded: set[int] = set()
+        skipped: set[int] = set()
         if result is not None:
             for uid, status in result.returned:
                 returned[uid] = status
                 if status == SUCCESS:
                     succeeded.add(uid)
+                elif status == SKIPPED:
+                    skipped.add(uid)
         holders: dict[str, list[int]] = {}
         for uid, resources in self.resources.items():
             if state.status[uid] == RUNNING:
@@ -136,16 +172,29 @@ class ConcreteSystem:
                     holders.setdefault(resource, []).append(uid)
         conflicts = tuple((resource, a, b) for resource in sorted(holders) for i, a in enumerate(sorted(holders[resource]))
                           for b in sorted(holders[resource])[i + 1:])
-        return Snapshot(tick, int(result.status) if result is not None else 0, returned,
+        # ``ticked``: a node whose own tick ran; the engine tells the returns a pre-condition
+        # decided (carve's observables since pre-conditions stopped counting as ticks)
+        ticked = frozenset(getattr(result, "ticked", returned)) if result is not None else frozenset()
+        return Snapshot(tick, int(result.status) if result is not None else 0, returned, ticked,
                         frozenset(result.halted) if result is not None else frozenset(),
                         frozenset(result.started) if result is not None else frozenset(), frozenset(succeeded),
+                        frozenset(skipped),
                         state.status, dict(world), dict(state.blackboard), violations, conflicts)
 
-    def core_key(self, state: TreeState, world: dict[str, Value], counts: dict[int, int]) -> Hashable:
-        """What the future of a state depends on, the clock aside (see :attr:`timeless`)."""
+    def core_key(self, state: TreeState, world: dict[str, Value], counts: dict[int, int],
+                 next_ms: int) -> Hashable | None:
+        """What the future of a state depends on, times relative to the next tick's clock
+        ``next_ms``; None when a clock node's memory is not as documented (no loop then)."""
         saturated = tuple(sorted((uid, min(c, self.run_caps.get(uid, c))) for uid, c in counts.items()
                                  if state.status[uid] == RUNNING))
-        return (state.status, state.memory, state.blackboard, state.wake_up, tuple(sorted(world.items())), saturated)
+        memory = list(state.memory)
+        for uid, field_index in self.clock_fields.items():
+            idle = uid in self.restarting and state.status[uid] == IDLE
+            relative = _relative_times(memory[uid], field_index, next_ms, forget=idle)
+            if relative is _UNKNOWN_SHAPE:
+                return None
+            memory[uid] = relative
+        return (state.status, tuple(memory), state.blackboard, state.wake_up, tuple(sorted(world.items())), saturated)
 
     def check_board(self, state: TreeState) -> None:
         """Typed blackboard entries stay in their domains (carve rejects a tree that leaves them)."""
@@ -202,8 +251,10 @@ class ConcreteSystem:
         run = ConcreteRun(seed, state)
         run.snapshots.append(self.snapshot(0, state, world, None, ()))
         seen: dict[Hashable, list[int]] = {}
-        if self.timeless:
-            seen[self.core_key(state, world, counts)] = [0]
+        if self.loops_known:
+            key = self.core_key(state, world, counts, 0)
+            if key is not None:
+                seen[key] = [0]
         for number in range(1, ticks + 1):
             outcome = None
             for attempt in range(ENDLESS_RETRIES + 1):
@@ -224,9 +275,10 @@ class ConcreteSystem:
             state, world, counts, record, violations = outcome
             run.ticks.append(record)
             run.snapshots.append(self.snapshot(number, state, world, record.result, violations))
-            if self.timeless:
-                key = self.core_key(state, world, counts)
-                earlier = seen.setdefault(key, [])
-                run.loops.extend((i, number) for i in earlier[-LOOPS_PER_STATE:])
-                earlier.append(number)
+            if self.loops_known:
+                key = self.core_key(state, world, counts, number * self.period_ms)
+                if key is not None:
+                    earlier = seen.setdefault(key, [])
+                    run.loops.extend((i, number) for i in earlier[-LOOPS_PER_STATE:])
+                    earlier.append(number)
         return run

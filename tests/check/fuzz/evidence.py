@@ -61,7 +61,7 @@ class ConcreteView:
         return False  # a state after a tick that returned (an endless tick has no state)
 
     def ticked(self, uid: int) -> bool:
-        return uid in self.snapshot.returned
+        return uid in self.snapshot.ticked
 
     def succeeded(self, uid: int) -> bool:
         return uid in self.snapshot.succeeded

@@ -38,9 +38,11 @@ class Snapshot:
     tick: int
     root: int
     returned: Mapping[int, int]  # uid -> the last status it returned in this tick
+    ticked: frozenset[int]  # its own tick ran in this tick (no pre-condition decided it)
     halted: frozenset[int]  # halted while RUNNING in this tick
     started: frozenset[int]  # ticked while IDLE in this tick
     succeeded: frozenset[int]  # returned SUCCESS at least once in this tick
+    skipped: frozenset[int]  # returned SKIPPED at least once in this tick
     statuses: tuple[int, ...]  # stored statuses after the tick, by uid
     world: Mapping[str, Value]
     board: Mapping[str, Value]  # by storage key
@@ -54,7 +56,9 @@ class Snapshot:
                 return last
             return RUNNING if self.statuses[uid] == RUNNING else IDLE
         if name == "ticked":
-            return uid in self.returned
+            return uid in self.ticked
+        if name == "skipped":
+            return uid in self.skipped
         if name == "halted":
             return uid in self.halted
         if name == "running":

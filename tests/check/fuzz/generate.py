@@ -29,6 +29,7 @@ from hypothesis import strategies as st
 
 from tests.check.fuzz.draw import Draw, HypothesisDraw
 from tests.check.fuzz.files import CONTRACTS_FILE, SystemFiles
+from carve.model.observables import OBSERVABLE_NAMES
 from carve.runtime.machine import TickMode
 
 #: Tree scripts over the typed blackboard entries, within their domains.
@@ -103,7 +104,7 @@ class TreeBuilder:
         d = self.d
         if not d.boolean(0.2):
             return ""
-        attributes = []
+        attributes: list[str] = []
         for _ in range(d.integer(1, 2)):
             attribute = d.pick(PRE_CONDITIONS + POST_SCRIPTS)
             if any(attribute in a for a in attributes):
@@ -125,7 +126,8 @@ class TreeBuilder:
             if builtin == "ScriptCondition":
                 return f'<ScriptCondition name="{name}" code="{_xml(d.pick(BOARD_CONDITIONS))}"/>'
             if builtin == "SetBlackboard":
-                key, value = d.pick((("b", "true"), ("b", "false"), ("n", "2"), ("n", "0"), ("loc", "east")))
+                # only text: the literal is stored as written, so an int or bool entry would hold text
+                key, value = d.pick((("loc", "east"), ("loc", "north"), ("loc", "south")))
                 return f'<SetBlackboard name="{name}" output_key="{key}" value="{value}"/>'
             if builtin == "Sleep":
                 return f'<Sleep name="{name}" msec="{d.pick((0, 100, 200, 450))}"/>'
@@ -366,8 +368,9 @@ class FormulaBuilder:
     def node_atom(self) -> str:
         d = self.d
         name = d.pick(self.shape.names())
-        return d.pick((f"running({name})", f"ticked({name})", f"halted({name})", f"started({name})",
-                       f"status({name}) == {d.pick(STATUSES)}"))
+        atoms = (f"running({name})", f"ticked({name})", f"halted({name})", f"started({name})",
+                 f"status({name}) == {d.pick(STATUSES)}")
+        return d.pick(atoms + ((f"skipped({name})",) if "skipped" in OBSERVABLE_NAMES else ()))
 
     def atom(self) -> str:
         d = self.d
@@ -424,11 +427,13 @@ TREE_NODES_MODEL = ("<TreeNodesModel>" + "".join(f'<Action ID="{a}"/>' for a in 
                     + "".join(f'<Condition ID="{c}"/>' for c in CONDITIONS) + "</TreeNodesModel>")
 
 
-def generate(d: Draw, label: str = "") -> SystemFiles:
-    """One random closed system (3 to 12 nodes); half of them without Nav2's nodes and
-    without '/' in formulas, so that the symbolic engines translate them."""
+def generate(d: Draw, label: str = "", symbolic: bool | None = None) -> SystemFiles:
+    """One random closed system (3 to 12 nodes); with ``symbolic`` (by default half of
+    them) without Nav2's nodes and without '/' in formulas, which the symbolic engines
+    do not translate."""
     world = WorldShape(d.integer(1, 3), d.pick((("hall", "lab"), ("hall", "lab", "dock"))))
-    symbolic = d.boolean()  # half the cases keep to what every engine translates
+    if symbolic is None:
+        symbolic = d.boolean()
     builder = TreeBuilder(d, world, d.integer(3, 12), nav2=not symbolic)
     body = builder.node(0)
     shape = builder.shape

@@ -50,7 +50,9 @@ def _node_variants(root: etree._Element, index: int) -> Iterator[str]:
         copied, target = fresh()
         child = list(target)[i]
         child.tail = target.tail
-        target.getparent().replace(target, child)
+        parent = target.getparent()
+        assert parent is not None  # a node inside a <BehaviorTree>
+        parent.replace(target, child)
         yield etree.tostring(copied, encoding="unicode")
     spec = lookup(str(node.tag))
     if spec is not None and len(children) > spec.min_children:
@@ -58,7 +60,7 @@ def _node_variants(root: etree._Element, index: int) -> Iterator[str]:
             copied, target = fresh()
             target.remove(list(target)[i])
             yield etree.tostring(copied, encoding="unicode")
-    for attribute in list(node.attrib):
+    for attribute in map(str, node.attrib):
         if attribute.startswith("_") and attribute != "_autoremap":
             copied, target = fresh()
             del target.attrib[attribute]
