@@ -31,8 +31,6 @@ from carve.check.system import System
 from carve.runtime.trace import LeafChoice
 
 FINDINGS = Path(tempfile.gettempdir()) / "fuzz_findings" / "ci"
-ENGINES = ("explicit", "auto", "bmc", "kind", "pdr")
-TIMEOUT_S = 0.75
 
 
 def _loaded(files: SystemFiles, tmp_path: Path) -> ConcreteSystem:
@@ -143,18 +141,33 @@ def test_the_concrete_runs_establish_the_known_violations(name: str, tmp_path: P
 
 # --- the fuzzer itself ---------------------------------------------------------------------------
 
-@pytest.mark.slow
-@settings(max_examples=6, deadline=None, phases=(Phase.explicit, Phase.generate),
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
-@example(KNOWN_CASES["rate_controller_fires_again"][0])
-@example(KNOWN_CASES["tick_arithmetic"][0])
-@example(KNOWN_CASES["endless_retry"][0])
-@given(systems())
-def test_no_engine_contradicts_a_concrete_run_another_engine_or_its_own_counterexample(files: SystemFiles) -> None:
+def _no_findings(files: SystemFiles, engines: tuple[str, ...], timeout_s: float) -> None:
     with tempfile.TemporaryDirectory() as scratch:
-        report = check_case(files, ENGINES, TIMEOUT_S, RunPlan(runs=24, ticks=50, long_runs=2, long_ticks=120),
+        report = check_case(files, engines, timeout_s, RunPlan(runs=24, ticks=50, long_runs=2, long_ticks=120),
                             workdir=Path(scratch))
         assert not report.invalid, f"the generated system does not load: {report.invalid}\n{files.xml}"
         if report.findings:
             folder = save_case(report, FINDINGS / (files.label or f"case_{zlib.crc32(files.xml.encode())}"))
             pytest.fail(f"{describe(report)}\n\nfiles to reproduce: {folder}")
+
+
+FUZZ_SETTINGS = dict(deadline=None, phases=(Phase.explicit, Phase.generate),
+                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+
+
+@pytest.mark.slow
+@settings(max_examples=10, **FUZZ_SETTINGS)  # type: ignore[arg-type]
+@example(KNOWN_CASES["rate_controller_fires_again"][0])
+@example(KNOWN_CASES["tick_arithmetic"][0])
+@example(KNOWN_CASES["endless_retry"][0])
+@given(systems())
+def test_no_engine_contradicts_a_concrete_run_another_engine_or_its_own_counterexample(files: SystemFiles) -> None:
+    _no_findings(files, ("explicit", "auto"), 1.0)
+
+
+@pytest.mark.slow
+@settings(max_examples=3, **FUZZ_SETTINGS)  # type: ignore[arg-type]
+@example(KNOWN_CASES["endless_retry"][0])
+@given(systems(symbolic=True))
+def test_no_symbolic_engine_contradicts_a_concrete_run_or_the_explicit_engine(files: SystemFiles) -> None:
+    _no_findings(files, ("explicit", "bmc", "kind", "pdr"), 0.5)

@@ -448,6 +448,6 @@ def generate(d: Draw, label: str = "", symbolic: bool | None = None) -> SystemFi
 
 
 @st.composite
-def systems(draw: st.DrawFn) -> SystemFiles:
-    """Hypothesis strategy: random closed systems."""
-    return generate(HypothesisDraw(draw))
+def systems(draw: st.DrawFn, symbolic: bool | None = None) -> SystemFiles:
+    """Hypothesis strategy: random closed systems (``symbolic``: see :func:`generate`)."""
+    return generate(HypothesisDraw(draw), symbolic=symbolic)
