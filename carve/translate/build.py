@@ -136,6 +136,7 @@ class Builder:
             f.status[node.uid] = Fin.of_term(t, list(values))
             self.init_parts.append(t == IDLE)
         for uid, fields in u.layout.fields.items():
+            budget.check()
             mem: dict[str, Fin | z3.ArithRef] = {}
             for name, kind, lo, hi in fields:
                 t = self.var(f"mem[{uid}].{name}", kind, lo, hi)
@@ -172,6 +173,7 @@ class Builder:
             f.wake = wake
             self.init_parts.append(not_(wake))
         for uid in self.observed_uids:
+            budget.check()
             t = self.var(f"obs.status[{uid}]", "int", 0, 4)
             self.init_parts.append(t == IDLE)
             for name in ("ticked", "halted", "started", "succ"):

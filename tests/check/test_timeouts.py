@@ -9,6 +9,7 @@ interrupt, runs in a child process killed at the deadline.
 from __future__ import annotations
 
 import contextlib
+import gc
 import importlib.util
 import sys
 import time
@@ -56,7 +57,14 @@ def big_tree(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Tree, B
     path = module.write(module.random_tree(1200, 1), directory)  # type: ignore[attr-defined]
     tree = load_tree(path)
     bound, props = load_for_tree(directory / "properties.yaml", tree)
-    yield tree, bound, tuple(p for p in props.properties if p.name in ("safe", "planted"))
+    # the heap of a whole test session, not of one carve verify: its garbage collections
+    # must not be what the measured times show
+    gc.collect()
+    gc.freeze()
+    try:
+        yield tree, bound, tuple(p for p in props.properties if p.name in ("safe", "planted"))
+    finally:
+        gc.unfreeze()
 
 
 @pytest.mark.slow
