@@ -25,7 +25,7 @@ from tests.check.fuzz.draw import RandomDraw
 from tests.check.fuzz.evidence import ENDLESS, REACHED, VIOLATED, Fact, facts
 from tests.check.fuzz.files import CONTRACTS_FILE, SystemFiles, load
 from tests.check.fuzz.generate import generate, systems
-from tests.check.fuzz.known import KNOWN_CASES
+from tests.check.fuzz.known import FAIRNESS_CASES, KNOWN_CASES
 from tests.check.fuzz.traces import model_rejects, runtime_rejects
 from carve.check.system import System
 from carve.runtime.trace import LeafChoice
@@ -139,6 +139,18 @@ def test_the_concrete_runs_establish_the_known_violations(name: str, tmp_path: P
         assert (found["tick_reaches_product"].kind, found["tick_reaches_product"].tick) == (REACHED, 10)
 
 
+def test_an_endless_tick_violates_termination_only_under_fairness_it_meets(tmp_path: Path) -> None:
+    files, _ = FAIRNESS_CASES["endless_retry_fairness"]
+    loaded = load(files, tmp_path)
+    system = ConcreteSystem(loaded)
+    found: dict[str, Fact] = {}
+    for seed in range(20):
+        for fact in facts(system, system.run(seed, 30, sticky=True), loaded.properties.properties):
+            found.setdefault(fact.prop, fact)
+    assert found["terminates_if_prepare_succeeds"].kind == ENDLESS
+    assert "terminates_if_grasp_succeeds" not in found
+
+
 # --- the fuzzer itself ---------------------------------------------------------------------------
 
 def _no_findings(files: SystemFiles, engines: tuple[str, ...], timeout_s: float) -> None:
@@ -160,6 +172,7 @@ FUZZ_SETTINGS = dict(deadline=None, phases=(Phase.explicit, Phase.generate),
 @example(KNOWN_CASES["rate_controller_fires_again"][0])
 @example(KNOWN_CASES["tick_arithmetic"][0])
 @example(KNOWN_CASES["endless_retry"][0])
+@example(FAIRNESS_CASES["endless_retry_fairness"][0])
 @given(systems())
 def test_no_engine_contradicts_a_concrete_run_another_engine_or_its_own_counterexample(files: SystemFiles) -> None:
     _no_findings(files, ("explicit", "auto"), 1.0)

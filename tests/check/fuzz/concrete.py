@@ -75,7 +75,12 @@ def _relative_times(memory: Hashable, field_index: int | None, now_ms: int, forg
 
 
 class EndlessTick(Exception):
-    """A pass of a tickOnce starts exactly as an earlier pass of the same tick did."""
+    """A pass of a tickOnce starts exactly as an earlier pass of the same tick did;
+    ``loop`` holds the leaf choices of the passes in between (they repeat forever)."""
+
+    def __init__(self, loop: tuple[LeafChoice, ...] = ()) -> None:
+        super().__init__("the passes of this tickOnce repeat forever")
+        self.loop = loop
 
 
 @dataclass(frozen=True)
@@ -98,6 +103,8 @@ class ConcreteRun:
     snapshots: list[Snapshot] = field(default_factory=list)
     ticks: list[TickRecord] = field(default_factory=list)
     endless: list[int] = field(default_factory=list)  # ticks k that can go on forever (from state k-1)
+    #: per endless tick, the leaf choices of the passes that repeat forever
+    endless_loops: dict[int, tuple[LeafChoice, ...]] = field(default_factory=dict)
     loops: list[tuple[int, int]] = field(default_factory=list)  # (i, j): the state after j equals that after i
     stop: str = ""  # why the run ended before its last tick ("" if it did not)
 
@@ -218,7 +225,7 @@ class ConcreteSystem:
         leaves = ContractLeaves(self.tree, self.bound, self.names, self.evaluator, policy, self.engine.machine,
                                 world, counts)
         if self.mode is TickMode.ONCE:
-            self._pass_hook = self._repeat_detector(world, counts)
+            self._pass_hook = self._repeat_detector(world, counts, leaves.records)
         try:
             after, result = self.engine.step(state, leaves, self.mode)
         finally:
@@ -227,16 +234,17 @@ class ConcreteSystem:
         record = TickRecord(number, environment, tuple(leaves.records), result, after)
         return after, world, counts, record, tuple(leaves.violations)
 
-    def _repeat_detector(self, world: dict[str, Value], counts: dict[int, int]) -> Callable[[], None]:
+    def _repeat_detector(self, world: dict[str, Value], counts: dict[int, int],
+                         records: list[LeafChoice]) -> Callable[[], None]:
         machine = self.engine.machine
-        seen: set[Hashable] = set()
+        seen: dict[Hashable, int] = {}  # situation at a pass's start -> leaf choices made before it
 
         def at_pass() -> None:
             key = (tuple(machine.status), tuple(machine.memory), tuple(sorted(machine.blackboard.items())),
                    machine.wake_up, tuple(sorted(world.items())), tuple(sorted(counts.items())))
             if key in seen:
-                raise EndlessTick()
-            seen.add(key)
+                raise EndlessTick(tuple(records[seen[key]:]))
+            seen[key] = len(records)
 
         return at_pass
 
@@ -261,9 +269,10 @@ class ConcreteSystem:
                 try:
                     outcome = self.tick(number, state, world, counts, policy)
                     break
-                except EndlessTick:
+                except EndlessTick as endless:
                     if not run.endless or run.endless[-1] != number:
                         run.endless.append(number)
+                        run.endless_loops[number] = endless.loop
                     policy.sticky = False  # try other answers
                 except (CarveError, NotEvaluable, OutOfDomain, NotAllowed) as error:
                     run.stop = f"tick {number}: {type(error).__name__}: {str(error).splitlines()[0]}"

@@ -8,9 +8,11 @@ not carve's ``StateView``, which needs the closed system). A run establishes:
   is enough, whatever comes after);
 - ``reached``: a ``reachable`` formula holds at tick k;
 - ``endless``: a tickOnce that never returns starts while a liveness property without
-  ``within`` and without fairness is pending (the run never gets past that tick), or
-  while a bounded obligation is open, which the monitors count as violated
-  (``Monitor.never_returns``);
+  ``within`` is pending (the run never gets past that tick), or while a bounded
+  obligation is open, which the monitors count as violated (``Monitor.never_returns``).
+  Fairness: an ``eventually_succeeds`` leaf must not be ticked without succeeding in the
+  passes that repeat; an ``infinitely_often`` assumption is never taken as met there (no
+  state is reached to read it), so such a property gets no fact from an endless tick;
 - ``loop``: a liveness property is pending on every state of a loop that repeats
   forever (the state after tick j equals the state after tick i, the monitor's memory
   too) and the loop meets every fairness assumption. Not for a formula that reads
@@ -28,6 +30,7 @@ from carve.model.observables import TICK, resolve_node
 from carve.model.properties import Property, PropertyKind
 from carve.runtime.property_monitors import MonitorStatus, monitor_for
 from tests.check.fuzz.concrete import ConcreteRun, ConcreteSystem
+from carve.runtime.trace import LeafChoice
 from tests.check.fuzz.expressions import NotEvaluable, ScopeEnv, Snapshot
 
 VIOLATED, REACHED, ENDLESS, LOOP = "violated", "reached", "endless", "loop"
@@ -118,6 +121,24 @@ def _fair(system: ConcreteSystem, prop: Property, loop: Sequence[ConcreteView]) 
     return True
 
 
+def _fair_forever(system: ConcreteSystem, prop: Property, loop: Sequence[LeafChoice] | None) -> bool:
+    """Whether repeating the passes of an endless tick (their leaf choices ``loop``) is fair."""
+    if not prop.fairness:
+        return True
+    if loop is None:
+        return False
+    for fairness in prop.fairness:
+        if fairness.kind != "eventually_succeeds" or fairness.leaf is None:
+            return False
+        uid = resolve_node(system.tree, fairness.leaf)
+        if not system.tree.node(uid).external:
+            return False  # its ticks are not leaf events: cannot tell
+        ticked = any(choice.uid == uid and choice.outcome != "H" for choice in loop)
+        if ticked and not any(choice.uid == uid and choice.outcome == "S" for choice in loop):
+            return False
+    return True
+
+
 def facts(system: ConcreteSystem, run: ConcreteRun, props: Sequence[Property]) -> list[Fact]:
     """Every property's earliest fact in ``run`` (properties it establishes nothing about are left out)."""
     views = [ConcreteView(system, snapshot) for snapshot in run.snapshots]
@@ -159,7 +180,8 @@ def _fact(system: ConcreteSystem, run: ConcreteRun, prop: Property, views: Seque
         if after is MonitorStatus.VIOLATED and before is not MonitorStatus.VIOLATED:
             candidates.append(Fact(prop.name, ENDLESS, tick, run.seed))  # a bounded obligation never met
             break
-        if is_liveness(prop) and after is MonitorStatus.PENDING and not prop.fairness:
+        if is_liveness(prop) and after is MonitorStatus.PENDING and \
+                _fair_forever(system, prop, run.endless_loops.get(tick)):
             candidates.append(Fact(prop.name, ENDLESS, tick, run.seed))
             break
     if is_liveness(prop) and not reads_tick(prop):

@@ -87,6 +87,40 @@ properties:
     eventually: held
 """
 
+FAIR_RETRY_XML = """<root BTCPP_format="4" main_tree_to_execute="Main">
+  <BehaviorTree ID="Main">
+    <Sequence name="seq">
+      <Prepare name="prepare"/>
+      <RetryUntilSuccessful name="retry" num_attempts="-1">
+        <Grasp name="grasp"/>
+      </RetryUntilSuccessful>
+    </Sequence>
+  </BehaviorTree>
+  <TreeNodesModel>
+    <Action ID="Prepare"/>
+    <Action ID="Grasp"/>
+  </TreeNodesModel>
+</root>
+"""
+
+FAIR_RETRY_CONTRACTS = RETRY_CONTRACTS + """  Prepare:
+    kind: action
+    running: false
+    outcomes: [SUCCESS]
+"""
+
+FAIR_RETRY_PROPERTIES = f"""contracts: [{CONTRACTS_FILE}]
+properties:
+  - name: terminates_if_prepare_succeeds
+    description: prepare is not ticked in the passes that repeat, so the endless tick is fair
+    termination: true
+    fairness: [{{eventually_succeeds: prepare}}]
+  - name: terminates_if_grasp_succeeds
+    description: grasp fails in every pass that repeats, so the endless tick is not fair
+    termination: true
+    fairness: [{{eventually_succeeds: grasp}}]
+"""
+
 #: name -> (files, the property that must be found contradicted)
 KNOWN_CASES: dict[str, tuple[SystemFiles, str]] = {
     "rate_controller_fires_again": (SystemFiles(RATE_XML, RATE_CONTRACTS, RATE_PROPERTIES, label="known:time"),
@@ -95,4 +129,10 @@ KNOWN_CASES: dict[str, tuple[SystemFiles, str]] = {
                         "tick_beyond_sum"),
     "endless_retry": (SystemFiles(RETRY_XML, RETRY_CONTRACTS, RETRY_PROPERTIES, label="known:endless"),
                       "terminates"),
+}
+
+#: Cases about the same classes that are not known to fail: fairness over a tick that never returns.
+FAIRNESS_CASES: dict[str, tuple[SystemFiles, str]] = {
+    "endless_retry_fairness": (SystemFiles(FAIR_RETRY_XML, FAIR_RETRY_CONTRACTS, FAIR_RETRY_PROPERTIES,
+                                           label="fairness:endless"), "terminates_if_prepare_succeeds"),
 }
