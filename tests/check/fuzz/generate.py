@@ -40,7 +40,8 @@ LOCATIONS = ("north", "south", "east")
 SEQUENCES = ("Sequence", "SequenceWithMemory", "AsyncSequence", "ReactiveSequence", "Fallback", "AsyncFallback",
              "ReactiveFallback", "PipelineSequence", "RoundRobin")
 #: Nav2's nodes, which the symbolic engines do not translate (a case without them reaches every engine).
-NAV2 = frozenset({"PipelineSequence", "RoundRobin", "RecoveryNode", "RateController"})
+NAV2 = frozenset({"PipelineSequence", "RoundRobin", "RecoveryNode", "RateController", "SpeedController",
+                  "SingleTrigger", "GoalUpdatedController"})
 PLAIN_DECORATORS = ("Inverter", "ForceSuccess", "ForceFailure", "KeepRunningUntilFailure")
 ACTIONS = ("Act1", "Act2", "Act3", "Move", "Free")
 CONDITIONS = ("Check1", "Check2", "Probe")
@@ -153,7 +154,7 @@ class TreeBuilder:
         kinds = SEQUENCES + SEQUENCES + PLAIN_DECORATORS + (
             "Parallel", "ParallelAll", "IfThenElse", "WhileDoElse", "Switch2", "TryCatch", "RecoveryNode",
             "Repeat", "RetryUntilSuccessful", "RunOnce", "Precondition", "Timeout", "Delay", "RateController",
-            "SubTree")
+            "SubTree", "SpeedController", "SingleTrigger", "GoalUpdatedController")
         kind = d.pick(kinds if self.nav2 else tuple(k for k in kinds if k not in NAV2))
         attrs = f' name="{name}"{self.scripted()}'
         if kind in SEQUENCES or kind in ("Parallel", "ParallelAll", "TryCatch"):
@@ -197,6 +198,9 @@ class TreeBuilder:
             return f'<Delay delay_msec="{d.pick((0, 100, 250, 800))}"{attrs}>{self.node(depth + 1)}</Delay>'
         if kind == "RateController":
             return f'<RateController hz="{d.pick((1, 2, 3, 5, 10, 20))}"{attrs}>{self.node(depth + 1)}</RateController>'
+        if kind == "SpeedController":  # its rate follows the root entry robot_speed, which effects set
+            rates = f'min_rate="{d.pick((1, 2))}" max_rate="{d.pick((4, 5, 10))}" min_speed="0" max_speed="1"'
+            return f'<SpeedController {rates}{attrs}>{self.node(depth + 1)}</SpeedController>'
         if kind == "SubTree":
             return self.subtree(name, depth)
         return f"<{kind}{attrs}>{self.node(depth + 1)}</{kind}>"
@@ -251,7 +255,7 @@ def _effects(world: WorldShape) -> tuple[tuple[str, str], ...]:
     return (("w", "true"), ("w", "false"), ("w", "!w"), ("w", "any_of(true, false)"),
             ("k", f"any_of(0, {k})"), ("k", f"k < {k} ? k + 1 : 0"), ("k", f"k > 0 ? k - 1 : {k}"), ("k", "0"),
             ("room", rooms[1]), ("room", f"any_of({', '.join(rooms)})"), ("room", rooms[0]),
-            ("b", "true"), ("n", "any_of(0, 3)"), ("loc", "south"))
+            ("b", "true"), ("n", "any_of(0, 3)"), ("loc", "south"), ("robot_speed", "any_of(0, 1)"))
 
 
 def _yaml_value(text: str) -> str:
@@ -275,7 +279,8 @@ def contracts_yaml(d: Draw, world: WorldShape, used: set[str]) -> str:
              "blackboard:",
              f"  b: {{type: bool, initial: {_initial(d, ['false', 'true'])}}}",
              f"  n: {{type: int, min: 0, max: 3, initial: {_initial(d, ['0', '1', '2', '3'])}}}",
-             f"  loc: {{type: enum, values: [{', '.join(LOCATIONS)}], initial: {_initial(d, list(LOCATIONS))}}}"]
+             f"  loc: {{type: enum, values: [{', '.join(LOCATIONS)}], initial: {_initial(d, list(LOCATIONS))}}}",
+             f"  robot_speed: {{type: int, min: 0, max: 1, initial: {_initial(d, ['0', '1'])}}}"]
     updates = d.integer(0, 2)
     if updates:
         lines.append("environment:")
