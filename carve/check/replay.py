@@ -308,14 +308,14 @@ def _tick_capped(system: System, prop: Property) -> System:
     return system.with_tick_cap(max(system.tick_cap, model_tick_cap(system.tree, system.bound, [prop])))
 
 
-_INDEXED = re.compile(r"(status|ticked|halted|running|started)\[(\d+)\]$")
+_INDEXED = re.compile(r"(status|ticked|halted|running|started|skipped)\[(\d+)\]$")
 
 
 def _matches(system: System, observed: Mapping[str, Value], key: str, want: Value) -> bool:
     if key not in observed:
         raise ReplayError(f"'{key}' is not an observation of the system",
                           expected="a world or typed blackboard variable, status[uid], ticked[uid], halted[uid], "
-                                   "running[uid], started[uid], root or tick", found=key)
+                                   "running[uid], started[uid], skipped[uid], root or tick", found=key)
     have = observed[key]
     if isinstance(want, str) and not isinstance(have, str) and (key == "root" or key.startswith("status[")):
         return want in STATUS_VALUES and STATUS_VALUES[want] == have

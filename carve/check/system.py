@@ -116,13 +116,14 @@ class Observation:
 
     root: int = IDLE  # the status the root tick returned
     returned: tuple[tuple[int, int], ...] = ()  # (uid, last status returned in this tick), by uid
-    ticked: frozenset[int] = frozenset()
+    ticked: frozenset[int] = frozenset()  # the node's own tick ran (no pre-condition decided)
     halted: frozenset[int] = frozenset()  # halted while RUNNING
     started: frozenset[int] = frozenset()  # ticked while IDLE
     succeeded: frozenset[int] = frozenset()  # returned SUCCESS at least once in this tick
     tick: int = 0  # saturated at the system's tick_cap + 1
     violations: tuple[int, ...] = ()  # leaves started while their `requires` was false
     conflicts: tuple[tuple[str, int, int], ...] = ()  # (resource, uid_a < uid_b) held by two RUNNING leaves
+    skipped: frozenset[int] = frozenset()  # returned SKIPPED at least once in this tick
     #: the tick never returns: its passes repeat forever (``ticked``/``succeeded``: the
     #: leaves ticked / succeeding in the repeating passes); nothing else is observed
     diverged: bool = False
@@ -132,14 +133,14 @@ class Observation:
     def __post_init__(self) -> None:
         object.__setattr__(self, "_hash", hash((self.root, self.returned, self.ticked, self.halted, self.started,
                                                  self.succeeded, self.tick, self.violations, self.conflicts,
-                                                 self.diverged)))
+                                                 self.skipped, self.diverged)))
 
     def __hash__(self) -> int:
         return self._hash
 
     def __reduce__(self) -> tuple[type[Observation], tuple[object, ...]]:
         return (Observation, (self.root, self.returned, self.ticked, self.halted, self.started, self.succeeded,
-                              self.tick, self.violations, self.conflicts, self.diverged))
+                              self.tick, self.violations, self.conflicts, self.skipped, self.diverged))
 
     def last_status(self, uid: int) -> int | None:
         for node, status in self.returned:
@@ -682,6 +683,8 @@ class System:
             return state.tree.status[uid] == RUNNING
         if name == "started":
             return uid in obs.started
+        if name == "skipped":
+            return uid in obs.skipped
         raise KeyError(name)
 
     def board_values(self, state: SystemState) -> dict[str, Value]:
@@ -701,8 +704,8 @@ class System:
         view.update(self.board_values(state))
         for node in self.tree.nodes:
             uid = node.uid
-            for name in ("status", "ticked", "halted", "running", "started"):
-                view[f"{name}[{uid}]"] = self.observable(name, uid, state)
+            for spec in NODE_OBSERVABLES:
+                view[f"{spec.name}[{uid}]"] = self.observable(spec.name, uid, state)
         view[ROOT] = state.observation.root
         view[TICK] = state.observation.tick
         return view
@@ -810,12 +813,14 @@ class System:
         tick = min(state.observation.tick + 1, self.tick_cap + 1)
         halted = frozenset(result.halted)
         kept = observed.nodes
+        ticked, skipped = result.ticked, result.skipped
         if kept is not None:
             last = {uid: status for uid, status in last.items() if uid in kept}
             halted, started, succeeded = halted & kept, started & kept, succeeded & kept
-        observation = Observation(int(result.status), tuple(sorted(last.items())), frozenset(last), halted, started,
+            ticked, skipped = ticked & kept, skipped & kept
+        observation = Observation(int(result.status), tuple(sorted(last.items())), ticked, halted, started,
                                   frozenset(succeeded), tick, tuple(oracle.violations) if observed.violations else (),
-                                  tuple(conflicts))
+                                  tuple(conflicts), skipped)
         new_state = SystemState(self._advance(new_tree), tuple(sorted(world.items())), running, observation)
         return _StepOutcome(new_state, result, Choices(tuple(environment), tuple(oracle.records)))
 
@@ -841,10 +846,11 @@ class System:
                 last[uid] = status
                 if status == SUCCESS:
                     succeeded.add(uid)
+            so_far = TickResult(Status.RUNNING, (), returned=tuple(machine.returned), decided=tuple(machine.decided))
             key = (tuple(machine.status), tuple(machine.memory), tuple(sorted(machine.blackboard.items())),
                    machine.wake_up, tuple(sorted(world.items())), tuple(sorted(oracle.counts.items())),
                    tuple(sorted(last.items())), frozenset(succeeded), frozenset(started), frozenset(machine.halted),
-                   frozenset(oracle.violations))
+                   frozenset(oracle.violations), so_far.ticked, so_far.skipped)
             if key in seen and (replayer is None or replayer.position >= len(replayer.expected)):
                 raise _PassesRepeat(seen[key])
             seen.setdefault(key, len(oracle.records))

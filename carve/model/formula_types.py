@@ -8,7 +8,7 @@ them is a mistake that would yield a made-up verdict (``bottle_held == 3`` is ne
 true) or fail inside an engine. So on top of BT.CPP's typing a formula is checked with
 these types:
 
-- *bool*: a bool variable, ``true``/``false``, ``ticked/halted/running/started(n)``,
+- *bool*: a bool variable, ``true``/``false``, ``ticked/halted/running/started/skipped(n)``,
   a comparison, ``&& || !``;
 - *int* / *number*: an int variable (with its range), ``tick``, a number literal,
   arithmetic ``+ - * / & | ^ ~`` and ``min max abs`` of numbers;

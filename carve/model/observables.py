@@ -1,6 +1,6 @@
 """The names a property formula may use besides world variables: node observables.
 
-``status(n) ticked(n) halted(n) running(n) started(n)`` take a node as a bare name
+``status(n) ticked(n) halted(n) running(n) started(n) skipped(n)`` take a node as a bare name
 (``Call.symbolic``); :mod:`carve.model.properties` defines what each observes. They
 have no implementation here: every engine computes them from its own state.
 ``root`` and ``tick`` are reserved variable names, the status names are enum constants
@@ -40,6 +40,7 @@ NODE_OBSERVABLES: tuple[FunctionSpec, ...] = (
     FunctionSpec("halted", 1, 1, _boolean, symbolic=True),
     FunctionSpec("running", 1, 1, _boolean, symbolic=True),
     FunctionSpec("started", 1, 1, _boolean, symbolic=True),
+    FunctionSpec("skipped", 1, 1, _boolean, symbolic=True),
 )
 OBSERVABLE_NAMES = frozenset(spec.name for spec in NODE_OBSERVABLES)
 #: The functions of property formulas: ``min max abs`` and the node observables.

@@ -4,11 +4,21 @@ A properties file names the contracts it uses and lists properties. Formulas are
 carve's expression language (BT.CPP script syntax, no assignments) over:
 
 - world variables and typed blackboard entries, by name;
-- node observables, the node named by instance name, uid or path:
-  ``status(n)`` (the status ``n`` returned the last time it was ticked in this root
-  tick, else its stored status: RUNNING stays RUNNING, otherwise IDLE), ``ticked(n)``
-  (ticked in this root tick), ``halted(n)`` (halted while RUNNING in this root tick),
-  ``running(n)`` (RUNNING after the tick), ``started(n)`` (ticked while IDLE);
+- node observables, the node named by instance name, uid or path, each about the last
+  root tick (every engine, the run monitors and replay read them alike):
+
+  - ``ticked(n)``: n's own tick ran (BT.CPP called its ``tick()``): it was executed and
+    no pre-condition (``_failureIf _successIf _skipIf _while``) decided its result. For a
+    leaf: its skill was asked for an answer.
+  - ``started(n)``: n was ticked while IDLE (for a leaf, its contract's ``requires`` is
+    checked then); a node a pre-condition decides is neither ticked nor started.
+  - ``skipped(n)``: n returned SKIPPED at least once (a ``_skipIf``/``_while``
+    pre-condition, or its own tick, e.g. a Sequence whose children were all skipped).
+  - ``halted(n)``: n was halted while RUNNING.
+  - ``running(n)``: n is RUNNING after the tick.
+  - ``status(n)``: the status n returned the last time it was executed in this root
+    tick (pre-condition results included), else its stored status: RUNNING stays
+    RUNNING, otherwise IDLE.
 - ``root`` (the status the root tick returned), ``tick`` (root ticks so far, from 1);
 - the status names IDLE, RUNNING, SUCCESS, FAILURE, SKIPPED.
 

@@ -20,7 +20,7 @@ from carve.runtime.nodes.leaves import ExternalLeafRunner
 from carve.runtime.nodes.timers import TimerRunner
 from carve.runtime.registry import runner_factory
 from carve.runtime.state import TreeState, Value
-from carve.runtime.status import FAILURE, RUNNING, SUCCESS, Status
+from carve.runtime.status import FAILURE, RUNNING, SKIPPED, SUCCESS, Status
 
 _STATUSES = tuple(Status)
 _OUTCOME = {int(Status.SUCCESS): "S", int(Status.FAILURE): "F", int(Status.RUNNING): "R", HALTED: "H"}
@@ -44,11 +44,34 @@ class TickResult:
     #: RUNNING node (uid), in order; empty otherwise.
     returned: tuple[tuple[int, int], ...] = ()
     halted: tuple[int, ...] = ()
-    #: With an engine observing starts too: the nodes ticked while IDLE, in order, and
-    #: for each leaf tick event of ``raw_passes`` (halts aside), whether it found the leaf IDLE.
+    #: With an engine observing starts too: the nodes whose own tick ran while they were
+    #: IDLE, in order, and for each leaf tick event of ``raw_passes`` (halts aside),
+    #: whether it found the leaf IDLE.
     started: tuple[int, ...] = ()
     leaf_starts: tuple[bool, ...] = ()
     observed: bool = False  # made by an observing engine
+    #: With an observing engine: one entry per return of ``returned`` that a pre-condition
+    #: decided without the node's own tick.
+    decided: tuple[int, ...] = ()
+
+    @property
+    def ticked(self) -> frozenset[int]:
+        """The nodes whose own tick ran in this root tick (``ticked(n)``): every node that
+        returned, less those whose every return a pre-condition decided."""
+        returned = [uid for uid, _ in self.returned]
+        if not self.decided:
+            return frozenset(returned)
+        counts: dict[int, int] = {}
+        for uid in returned:
+            counts[uid] = counts.get(uid, 0) + 1
+        for uid in self.decided:
+            counts[uid] -= 1
+        return frozenset(uid for uid, count in counts.items() if count > 0)
+
+    @property
+    def skipped(self) -> frozenset[int]:
+        """The nodes that returned SKIPPED in this root tick (``skipped(n)``)."""
+        return frozenset(uid for uid, status in self.returned if status == SKIPPED)
 
     @property
     def passes(self) -> tuple[tuple[LeafEvent, ...], ...]:
@@ -145,7 +168,7 @@ class Engine:
         finally:
             m.leaves = None
         result = TickResult(_STATUSES[status], tuple(passes), self.names, tuple(m.returned), tuple(m.halted),
-                            tuple(m.started), tuple(m.leaf_starts), self.observing)
+                            tuple(m.started), tuple(m.leaf_starts), self.observing, tuple(m.decided))
         return self._save(state.ticks + 1), result
 
     def halt_tree(self, state: TreeState, leaves: Leaves) -> tuple[TreeState, tuple[LeafEvent, ...]]:
@@ -216,6 +239,7 @@ class Engine:
         m.events.clear()
         m.returned.clear()
         m.halted.clear()
+        m.decided.clear()
         m.started.clear()
         m.leaf_starts.clear()
         m.leaves = leaves

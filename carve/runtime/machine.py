@@ -100,10 +100,14 @@ class Machine:
         self.observing = False
         self.returned: list[tuple[int, int]] = []
         self.halted: list[int] = []
-        #: With ``observing`` and starts: the nodes ticked while IDLE, and per leaf tick
-        #: event (halts aside), whether it found the leaf IDLE.
+        #: With ``observing``: one entry per execution whose result a pre-condition decided
+        #: (``_failureIf _successIf _skipIf _while``): the node's own tick did not run.
+        self.decided: list[int] = []
+        #: With ``observing`` and starts: the nodes whose own tick ran while they were
+        #: IDLE, and per leaf tick event (halts aside), whether it found the leaf IDLE.
         self.started: list[int] = []
         self.leaf_starts: list[bool] = []
+        self.noting_starts = False
 
     def signal_wake_up(self) -> None:
         self.wake_up = True

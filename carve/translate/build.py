@@ -13,7 +13,7 @@ State variables (all with finite domains):
   (saturating at max(min_ticks, max_ticks));
 - ``wake`` BT.CPP's sticky wake-up flag (tickOnce only);
 - per-tick observables of the observed nodes: ``obs.status[u]`` (the property
-  observable ``status(n)``), ``obs.ticked[u]``, ``obs.halted[u]``, ``obs.started[u]``,
+  observable ``status(n)``), ``obs.ticked[u]``, ``obs.halted[u]``, ``obs.started[u]``, ``obs.skipped[u]``,
   ``obs.succ[u]``; ``obs.pre`` (a leaf started with its ``requires`` false);
 - ``tick`` (saturating) when a property needs it, ``err``/``ovf`` (sticky fault sinks),
   and the property's monitor variables.
@@ -176,7 +176,7 @@ class Builder:
             budget.check()
             t = self.var(f"obs.status[{uid}]", "int", 0, 4)
             self.init_parts.append(t == IDLE)
-            for name in ("ticked", "halted", "started", "succ"):
+            for name in ("ticked", "halted", "started", "succ", "skipped"):
                 b = self.var(f"obs.{name}[{uid}]", "bool")
                 self.init_parts.append(not_(b))
         for uid in self.tracked_uids:
@@ -185,6 +185,7 @@ class Builder:
             f.halted[uid] = FALSE
             f.started[uid] = FALSE
             f.succeeded[uid] = FALSE
+            f.skipped[uid] = FALSE
         pre = self.var("obs.pre", "bool")
         self.init_parts.append(not_(pre))
         for name in ("err", "ovf"):
@@ -319,6 +320,7 @@ class Builder:
             nxt[f"obs.halted[{uid}]"] = f.halted[uid]
             nxt[f"obs.started[{uid}]"] = f.started[uid]
             nxt[f"obs.succ[{uid}]"] = f.succeeded[uid]
+            nxt[f"obs.skipped[{uid}]"] = f.skipped[uid]
         nxt["obs.pre"] = f.pre_violation
         error_now = or_(*[c for c, _ in u.errors])
         nxt["err"] = or_(err_now, error_now)
@@ -327,7 +329,7 @@ class Builder:
         for uid in self.observed_uids:
             self.observables[f"status[{uid}]"] = self.consts[f"obs.status[{uid}]"]
             self.kinds[f"status[{uid}]"] = "status"
-            for name in ("ticked", "halted", "started"):
+            for name in ("ticked", "halted", "started", "skipped"):
                 self.observables[f"{name}[{uid}]"] = self.consts[f"obs.{name}[{uid}]"]
                 self.kinds[f"{name}[{uid}]"] = "bool"
         for node in self.tree.nodes:

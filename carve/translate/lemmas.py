@@ -134,7 +134,9 @@ def candidates(tree: Tree, consts: Mapping[str, z3.ExprRef],
         if name.startswith("runs["):
             uid = int(name[5:-1])
             implies(const > 0, running(tree.node(uid)))
-        if name.startswith("obs.started[") or name.startswith("obs.succ["):
+        # a start is a tick; a success is one only without pre-conditions (_successIf decides one)
+        if name.startswith("obs.started[") or (name.startswith("obs.succ[") and
+                                               not tree.node(int(name[9:-1])).scripts):
             uid = int(name[name.index("[") + 1:-1])
             ticked = consts.get(f"obs.ticked[{uid}]")
             if ticked is not None:

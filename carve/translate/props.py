@@ -35,7 +35,7 @@ from carve.translate.exprs import SBool, SNum, SStr, SymVal, Translator, Unsuppo
 from carve.translate.terms import TRUE, Fin, and_, ite_int, not_, or_
 from carve.translate.ts import Liveness, TransitionSystem, Var
 
-NODE_FUNCTIONS = ("status", "ticked", "halted", "running", "started")
+NODE_FUNCTIONS = ("status", "ticked", "halted", "running", "started", "skipped")
 
 
 def resolve_node(tree: Tree, ref: str) -> Node:

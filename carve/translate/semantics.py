@@ -86,6 +86,7 @@ class Frame:
         self.halted: dict[int, z3.BoolRef] = {}
         self.started: dict[int, z3.BoolRef] = {}
         self.succeeded: dict[int, z3.BoolRef] = {}
+        self.skipped: dict[int, z3.BoolRef] = {}
         self.violations: dict[int, z3.BoolRef] = {}  # leaves started with `requires` false
 
     @property
@@ -380,7 +381,7 @@ class Unrolling:
         items.append(f.wake)
         items += [f.runs[uid] for uid in sorted(f.runs)]
         for uid in sorted(f.ret):
-            items += [f.ret[uid], f.started[uid], f.halted[uid], f.succeeded[uid]]
+            items += [f.ret[uid], f.ticked[uid], f.started[uid], f.halted[uid], f.succeeded[uid], f.skipped[uid]]
         items += [f.violations[uid] for uid in sorted(f.violations)]
         return items
 
@@ -496,7 +497,7 @@ class Unrolling:
         budget.check()
         uid = node.uid
         f = self.frame
-        if self.is_observed(uid):
+        if self.is_observed(uid) and not node.scripts:  # _execute_scripted: a pre-condition may decide
             f.ticked[uid] = or_(f.ticked[uid], g)
             f.started[uid] = or_(f.started[uid], and_(g, self.st(uid).is_(IDLE)))
         if node.scripts:
@@ -510,6 +511,7 @@ class Unrolling:
         if self.is_observed(uid):
             f.ret[uid] = Fin.ite(g, result, f.ret[uid])
             f.succeeded[uid] = or_(f.succeeded[uid], and_(g, result.is_(SUCCESS)))
+            f.skipped[uid] = or_(f.skipped[uid], and_(g, result.is_(SKIPPED)))
         return result
 
     def _execute_scripted(self, node: Node, g: z3.BoolRef) -> Fin:
@@ -538,7 +540,12 @@ class Unrolling:
             self.halt_node(node, stop)
             decided[SKIPPED] = or_(decided[SKIPPED], stop)
         any_decided = or_(*decided.values())
-        ticked = self.tick(node, and_(g, not_(any_decided)))
+        own = and_(g, not_(any_decided))  # the node's own tick runs
+        if self.is_observed(uid):
+            f = self.frame
+            f.ticked[uid] = or_(f.ticked[uid], own)
+            f.started[uid] = or_(f.started[uid], and_(own, current.is_(IDLE)))
+        ticked = self.tick(node, own)
         result = Fin([(status, condition) for status, condition in decided.items()]
                      + [(v, and_(not_(any_decided), c)) for v, c in ticked.cases])
         success, failure = and_(g, result.is_(SUCCESS)), and_(g, result.is_(FAILURE))

@@ -100,6 +100,7 @@ def encode(ts: TransitionSystem, system: System, state: SystemState) -> Values:
             out[f"obs.halted[{uid}]"] = uid in obs.halted
             out[f"obs.started[{uid}]"] = uid in obs.started
             out[f"obs.succ[{uid}]"] = uid in obs.succeeded
+            out[f"obs.skipped[{uid}]"] = uid in obs.skipped
     out["obs.pre"] = bool(obs.violations)
     out["err"] = False
     out["ovf"] = False

@@ -147,13 +147,15 @@ class Evaluator:
         if name == "status":
             return facts.status(uid)
         if name == "ticked":
-            return uid in facts.returned
+            return uid in facts.ticked
         if name == "halted":
             return uid in facts.halted
         if name == "running":
             return facts.running(uid)
         if name == "started":
             return uid in facts.started
+        if name == "skipped":
+            return uid in facts.skipped
         raise KeyError(name)
 
     def _compile(self, expr: Expr) -> Compiled:
@@ -234,7 +236,7 @@ def _show(value: Value) -> str:
     return describe(value).strip("'")
 
 
-_OBSERVED_CALL = re.compile(r"\b(status|ticked|halted|running|started)\((\d+)\)")
+_OBSERVED_CALL = re.compile(r"\b(status|ticked|halted|running|started|skipped)\((\d+)\)")
 
 
 def formula_text(expr: Expr, tree: Tree) -> str:

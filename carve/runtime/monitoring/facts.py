@@ -56,7 +56,8 @@ class TickFacts:
     """One root tick (``tick`` from 1), or the halt of the whole tree after tick ``tick - 1``.
 
     ``returned`` holds every node's last return in the tick; ``ticked``, ``halted`` and
-    ``started`` the nodes ticked, halted while RUNNING, ticked while IDLE.
+    ``started`` the nodes whose own tick ran, halted while RUNNING, ticked while IDLE;
+    ``decided`` the nodes whose every return a pre-condition decided (returned, not ticked).
     """
 
     tick: int
@@ -70,10 +71,12 @@ class TickFacts:
     halted: frozenset[int]
     started: frozenset[int]
     is_halt: bool = False
+    decided: frozenset[int] = frozenset()
+    skipped: frozenset[int] = frozenset()  # returned SKIPPED at least once in the tick
 
     @property
     def ticked(self) -> frozenset[int]:
-        return frozenset(self.returned)
+        return frozenset(self.returned) - self.decided
 
     def status(self, uid: int) -> int:
         """``status(n)``: the last return in this tick, else RUNNING if it is RUNNING, else IDLE."""
@@ -152,7 +155,8 @@ def observed_facts(tick: int, before: TreeState, after: TreeState, result: TickR
     returned = dict(result.returned)
     passes = tuple(tuple((uid, _OUTCOMES[code]) for uid, code in events) for events in result.raw_passes)
     return TickFacts(tick, before.now_ms, int(result.status), before, after, tuple(calls), passes, returned,
-                     frozenset(result.halted), frozenset(result.started))
+                     frozenset(result.halted), frozenset(result.started), decided=frozenset(returned) - result.ticked,
+                     skipped=result.skipped)
 
 
 class _HaltReplay:

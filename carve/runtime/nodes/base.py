@@ -123,6 +123,10 @@ class Runner:
         if not starts:
             self.execute = execute
             return
+        self.m.noting_starts = True
+        if self.node.scripts:  # a pre-condition may decide: _execute_scripted notes the start
+            self.execute = execute
+            return
         started = self.m.started
         node_status = self.m.status
 
@@ -173,6 +177,12 @@ class Runner:
             if not as_bool(self._run(self._while, "_while"), self.node, "_while"):
                 self.halt_node()
                 decided = SKIPPED
+        m = self.m
+        if m.observing:
+            if decided is not None:
+                m.decided.append(self.uid)
+            elif current == IDLE and m.noting_starts:
+                m.started.append(self.uid)
         status = self.tick() if decided is None else decided
         if status == SUCCESS or status == FAILURE:
             on_done = self._post.get("_onSuccess" if status == SUCCESS else "_onFailure")
