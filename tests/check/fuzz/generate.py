@@ -367,7 +367,9 @@ class FormulaBuilder:
         a, b = d.integer(1, 9), d.integer(1, 6)
         atoms = (f"tick > {a} + {b}", f"tick >= {a} * {b}", f"tick - {a} == {b}", f"tick == {a} * {b}",
                  f"tick + k > {a + b}", f"n * 2 + tick >= {a * b}", f"tick < {a + b}", f"tick > {a + b}",
-                 f"2 * tick == {2 * (a + b)}", f"tick - k * {b} > {a}")
+                 f"2 * tick == {2 * (a + b)}", f"tick - k * {b} > {a}", f"tick > n + {a}",
+                 f"tick * tick > {a * b}", f"abs(tick - {a + b}) < 2", f"min(tick, {a}) == {a}",
+                 f"max(tick, {a}) > {a + b}", f"k * tick < {a}")
         return d.pick(atoms + ((f"tick / 2 > {a}",) if self.division else ()))
 
     def node_atom(self) -> str:
