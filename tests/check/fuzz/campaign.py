@@ -17,7 +17,7 @@ from typing import Sequence
 
 from carve.check.system import System
 from carve.errors import CarveError
-from carve.model.properties import Property
+from carve.model.properties import Property, PropertyKind
 from carve.runtime.trace import write_jsonl
 from tests.check.fuzz.concrete import ConcreteRun, ConcreteSystem
 from tests.check.fuzz.evidence import Fact, facts
@@ -108,11 +108,8 @@ def check_case(files: SystemFiles, engines: Sequence[str] = ENGINES, timeout_s: 
     for engine, answers in report.verdicts.items():
         for name, verdict in answers.items():
             result = verdict.result
-            if result is None or result.trace is None or not result.trace.steps or \
-                    verdict.claim not in (FAILS, HOLDS) or (verdict.claim == HOLDS and by_name[name].kind.value
-                                                           != "reachable"):
-                continue
-            if verdict.claim == FAILS and by_name[name].kind.value == "reachable":
+            traced = HOLDS if by_name[name].kind is PropertyKind.REACHABLE else FAILS  # a witness, a counterexample
+            if verdict.claim != traced or result is None or result.trace is None or not result.trace.steps:
                 continue
             problem = runtime_rejects(system, result.trace, by_name[name])
             if problem is not None:

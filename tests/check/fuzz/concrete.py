@@ -65,7 +65,7 @@ def _relative_times(memory: Hashable, field_index: int | None, now_ms: int, forg
         return _UNKNOWN_SHAPE
 
     if field_index is None:
-        return relative(memory)  # type: ignore[return-value]
+        return relative(memory)
     if not isinstance(memory, tuple) or len(memory) <= field_index:
         return _UNKNOWN_SHAPE
     shifted = relative(memory[field_index])
