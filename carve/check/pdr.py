@@ -10,13 +10,18 @@ consecution, safety) before a proof is reported, and a failed check is an UNKNOW
 the reason. ``Err`` derivable (SAT) comes with a derivation, from which the states of
 the counterexample are read; the caller replays them on the concrete system before
 reporting a violation. Spacer's inlining transformations are off (see
-:mod:`carve.check.solver`). Spacer runs in a child process killed at the deadline
+:mod:`carve.check.solver`). Spacer runs in a fresh child process killed at the deadline
 (:func:`~carve.check.solver.in_child`: it does not always heed z3's interrupt), which
-answers in plain values: the counterexample's states, or the invariant as SMT-LIB text.
+reads the clauses as SMT-LIB text and answers in plain values: the counterexample's
+states, or the invariant as SMT-LIB text.
 """
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
+import time
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -24,7 +29,7 @@ import z3  # type: ignore[import-untyped]
 
 from carve.check.bmc import End, Outcome, Path, StateValues, decode_values
 from carve.check.kinduction import houdini
-from carve.check.solver import Answer, ChildFailed, Deadline, in_child, is_valid, new_fixedpoint, query
+from carve.check.solver import CHILD_GRACE_S, Answer, ChildFailed, Deadline, is_valid
 from carve.translate.ts import TransitionSystem
 
 
@@ -50,7 +55,7 @@ def pdr(ts: TransitionSystem, *, deadline: Deadline | None = None, target: bool 
         lemmas = houdini(ts, ts.candidates, deadline)
     strengthening = z3.And(*lemmas) if lemmas else z3.BoolVal(True)
     try:
-        answer = in_child(lambda: _spacer(ts, strengthening, target, deadline), deadline)
+        answer = _spacer(ts, strengthening, target, deadline)
     except ChildFailed as failed:
         return Outcome(Answer.UNKNOWN, None, 0, f"Spacer failed: {failed}"), None
     if answer is None:
@@ -89,39 +94,49 @@ class _SpacerAnswer:
     lemmas: int = 0
 
 
+def child_deadline(remaining_s: float | None) -> float | None:
+    """When the Spacer process is told to stop, on ``time.monotonic()`` (the system's
+    clock, the same in every process; it is killed a little after anyway)."""
+    return time.monotonic() + remaining_s if remaining_s is not None else None
+
+
 def _spacer(ts: TransitionSystem, strengthening: z3.BoolRef, target: bool, deadline: Deadline | None
-            ) -> _SpacerAnswer:
-    """Spacer on the Horn clauses of ``ts``, its answer read off."""
-    fp = new_fixedpoint(deadline)
+            ) -> _SpacerAnswer | None:
+    """Spacer on the Horn clauses of ``ts``, in a new process (:mod:`carve.check.spacer_child`)
+    killed at the deadline (None: no answer by then)."""
+    clauses = z3.Fixedpoint()  # only to write the clauses down
     sorts = [_sort(var.kind) for var in ts.state]
     inv = z3.Function("Inv", *sorts, z3.BoolSort())
     err = z3.Bool("Err")
-    fp.register_relation(inv)
-    fp.register_relation(err.decl())
+    clauses.register_relation(inv)
+    clauses.register_relation(err.decl())
     cur, nxt, inp = ts.current(), ts.primed(), ts.input_consts()
-    fp.declare_var(*cur.values(), *nxt.values(), *inp.values())
+    clauses.declare_var(*cur.values(), *nxt.values(), *inp.values())
     now = [cur[var.name] for var in ts.state]
     after = [nxt[var.name] for var in ts.state]
     goal = ts.target_formula if target else ts.bad_formula
     assert goal is not None
     fault = z3.Or(ts.error_formula, ts.overflow_formula)
-    fp.rule(inv(*now), z3.And(ts.init_formula, ts.domain(cur)))
-    fp.rule(inv(*after), z3.And(inv(*now), strengthening, z3.Not(fault), ts.trans_formula))
-    fp.rule(err, z3.And(inv(*now), z3.Or(goal, fault)))
-    result = query(fp, err, deadline)
-    if result.answer is Answer.UNKNOWN:
-        return _SpacerAnswer(Answer.UNKNOWN, f"Spacer: {result.reason}")
-    if result.answer is Answer.SAT:
-        try:
-            states = _derivation(fp.get_answer(), ts)
-        except (z3.Z3Exception, ValueError) as exc:
-            return _SpacerAnswer(Answer.UNKNOWN, f"Spacer found a counterexample that could not be read: {exc}")
-        if not states:
-            return _SpacerAnswer(Answer.UNKNOWN, "Spacer's counterexample has no states")
-        return _SpacerAnswer(Answer.SAT, states=tuple(states))
-    body = fp.get_cover_delta(-1, inv)
-    count = len(body.children()) if z3.is_and(body) else 1
-    return _SpacerAnswer(Answer.UNSAT, invariant=z3.substitute_vars(body, *now).sexpr(), lemmas=count)
+    clauses.rule(inv(*now), z3.And(ts.init_formula, ts.domain(cur)))
+    clauses.rule(inv(*after), z3.And(inv(*now), strengthening, z3.Not(fault), ts.trans_formula))
+    clauses.rule(err, z3.And(inv(*now), z3.Or(goal, fault)))
+    remaining = deadline.remaining() if deadline is not None else None
+    if remaining is not None and remaining <= 0.0:
+        return None
+    request = json.dumps({"clauses": clauses.sexpr(), "variables": [[var.name, var.kind] for var in ts.state],
+                          "until": child_deadline(remaining)})
+    try:
+        done = subprocess.run([sys.executable, "-m", "carve.check.spacer_child"], input=request, text=True,
+                              capture_output=True,
+                              timeout=remaining + CHILD_GRACE_S if remaining is not None else None)
+    except subprocess.TimeoutExpired:  # killed: Spacer heeds neither its timeout nor an interrupt
+        return None
+    if done.returncode != 0:
+        last = done.stderr.strip().splitlines()[-1:] or [f"exit code {done.returncode}"]
+        raise ChildFailed(f"the Spacer process failed: {last[0]}")
+    answer = json.loads(done.stdout)
+    return _SpacerAnswer(Answer[answer["answer"]], answer.get("reason", ""), tuple(answer.get("states", ())),
+                         answer.get("invariant", ""), answer.get("lemmas", 0))
 
 
 def check_invariant(ts: TransitionSystem, invariant: z3.ExprRef, deadline: Deadline | None,
@@ -149,43 +164,6 @@ def _classify(ts: TransitionSystem, state: StateValues) -> End:
     if state.get("ovf"):
         return End.OVERFLOW
     return End.BAD
-
-
-def _derivation(answer: z3.ExprRef, ts: TransitionSystem) -> list[StateValues]:
-    """The ground ``Inv`` facts of Spacer's derivation, from the initial state on."""
-    names = [var.name for var in ts.state]
-    kinds = [var.kind for var in ts.state]
-    chain: list[StateValues] = []
-    node = answer
-    # the derivation is a chain of hyper-resolutions; walk down to the initial fact
-    facts: list[z3.ExprRef] = []
-    stack = [node]
-    visited: set[int] = set()
-    while stack:
-        term = stack.pop()
-        if term.get_id() in visited:
-            continue
-        visited.add(term.get_id())
-        if z3.is_app(term) and term.decl().name() == "hyper-res":
-            conclusion = term.arg(term.num_args() - 1)
-            if z3.is_app(conclusion) and conclusion.decl().name() == "Inv":
-                facts.append(conclusion)
-            stack.extend(term.arg(i) for i in range(term.num_args() - 1))
-        elif z3.is_app(term):
-            stack.extend(term.children())
-    for fact in reversed(facts):
-        values: StateValues = {}
-        for k, arg in enumerate(fact.children()):
-            if kinds[k] == "bool":
-                if not (z3.is_true(arg) or z3.is_false(arg)):
-                    raise ValueError(f"a non-ground fact {fact}")
-                values[names[k]] = bool(z3.is_true(arg))
-            else:
-                if not z3.is_int_value(arg):
-                    raise ValueError(f"a non-ground fact {fact}")
-                values[names[k]] = int(arg.as_long())
-        chain.append(values)
-    return chain
 
 
 __all__ = ["pdr", "Proof", "check_invariant"]

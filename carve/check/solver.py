@@ -127,8 +127,9 @@ def check(solver: z3.Solver, *assumptions: z3.BoolRef, deadline: Deadline | None
 
 
 @contextlib.contextmanager
-def _watchdog(deadline: Deadline | None) -> Iterator[None]:
-    """Interrupts z3 if the query is still running :data:`GRACE_S` after ``deadline``.
+def _watchdog(deadline: Deadline | None, context: z3.Context | None = None) -> Iterator[None]:
+    """Interrupts z3 (``context``, default the main one) if the query is still running
+    :data:`GRACE_S` after ``deadline``.
 
     z3 forgets an interrupt that finds nothing running, so a watchdog that fires just
     after its query returned does not cancel the next one."""
@@ -136,7 +137,7 @@ def _watchdog(deadline: Deadline | None) -> Iterator[None]:
     if remaining is None:
         yield
         return
-    timer = threading.Timer(remaining + GRACE_S, z3.main_ctx().interrupt)
+    timer = threading.Timer(remaining + GRACE_S, (context or z3.main_ctx()).interrupt)
     timer.daemon = True
     timer.start()
     try:
@@ -153,9 +154,10 @@ def _result(answer: z3.CheckSatResult, engine: z3.Solver | z3.Fixedpoint) -> Res
     return Result(Answer.UNKNOWN, engine.reason_unknown() or "unknown")
 
 
-def new_fixedpoint(deadline: Deadline | None = None) -> z3.Fixedpoint:
-    """A Horn-clause engine (Spacer) configured as :data:`SPACER_OPTIONS` says."""
-    fp = z3.Fixedpoint()
+def new_fixedpoint(deadline: Deadline | None = None, context: z3.Context | None = None) -> z3.Fixedpoint:
+    """A Horn-clause engine (Spacer) configured as :data:`SPACER_OPTIONS` says, in
+    ``context`` (default: the main one)."""
+    fp = z3.Fixedpoint(ctx=context)
     for key, value in SPACER_OPTIONS.items():
         fp.set(key, value)
     set_timeout(fp, deadline)
@@ -167,7 +169,7 @@ def query(fp: z3.Fixedpoint, goal: z3.ExprRef, deadline: Deadline | None = None)
     if deadline is not None and deadline.expired():
         return Result(Answer.UNKNOWN, "timeout")
     try:
-        with _watchdog(deadline):
+        with _watchdog(deadline, fp.ctx):
             answer = fp.query(goal)
     except z3.Z3Exception as exc:
         return Result(Answer.UNKNOWN, "timeout" if deadline is not None and deadline.expired() else f"z3: {exc}")

@@ -8,7 +8,6 @@ interrupt, runs in a child process killed at the deadline.
 
 from __future__ import annotations
 
-import contextlib
 import gc
 import importlib.util
 import sys
@@ -18,7 +17,7 @@ from typing import Iterator
 
 import pytest
 
-import carve.check.solver as solver_module
+from carve.check import pdr as pdr_module
 from carve.check.pdr import pdr
 from carve.check.portfolio import check
 from carve.check.solver import Answer, ChildFailed, Deadline, in_child
@@ -133,8 +132,8 @@ def test_spacer_is_stopped_at_the_deadline_even_when_it_heeds_neither_timeout_no
     tree = load_tree(path)
     bound, props = load_for_tree(tmp_path / "properties.yaml", tree)
     ts = translate(tree, bound, props.properties[0])  # below_top: violated after 32 ticks, hard for Spacer
-    monkeypatch.setattr(solver_module, "set_timeout", lambda *args, **kwargs: None)  # z3's own timeout: gone
-    monkeypatch.setattr(solver_module, "_watchdog", lambda deadline: contextlib.nullcontext())  # no interrupt
+    # the Spacer process is told it has all the time in the world: neither z3's timeout nor an interrupt
+    monkeypatch.setattr(pdr_module, "child_deadline", lambda remaining_s: None)
     started = time.monotonic()
     outcome, proof = pdr(ts, deadline=Deadline(2.0), lemmas=[])
     assert time.monotonic() - started <= 2.0 + MARGIN
