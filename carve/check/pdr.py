@@ -10,10 +10,10 @@ consecution, safety) before a proof is reported, and a failed check is an UNKNOW
 the reason. ``Err`` derivable (SAT) comes with a derivation, from which the states of
 the counterexample are read; the caller replays them on the concrete system before
 reporting a violation. Spacer's inlining transformations are off (see
-:mod:`carve.check.solver`). Spacer runs in a fresh child process killed at the deadline
-(:func:`~carve.check.solver.in_child`: it does not always heed z3's interrupt), which
-reads the clauses as SMT-LIB text and answers in plain values: the counterexample's
-states, or the invariant as SMT-LIB text.
+:mod:`carve.check.solver`). Spacer runs in a new process killed at the deadline (:mod:`carve.check.spacer_child`:
+it does not always heed z3's interrupt, and in a process with a history its search
+depends on that history), which reads the clauses as SMT-LIB text and answers in plain
+values: the counterexample's states, or the invariant as SMT-LIB text.
 """
 
 from __future__ import annotations

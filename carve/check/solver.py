@@ -9,19 +9,18 @@ z3's ``timeout`` option is not always honoured (a query on a large unrolling was
 to run ten times past it, using gigabytes), so every query with a deadline also has a
 watchdog that interrupts z3 once the deadline has passed by :data:`GRACE_S`. Spacer
 does not always heed an interrupt either (it was seen to run on for more than a second
-after one), so :func:`in_child` runs it in a child process that is killed at the
-deadline.
+after one), so it runs in a process of its own (:mod:`carve.check.spacer_child`) that
+is killed at the deadline.
 """
 
 from __future__ import annotations
 
 import contextlib
 import enum
-import multiprocessing
 import threading
 import time
 from dataclasses import dataclass
-from typing import Callable, Iterator, TypeVar
+from typing import Iterator
 
 import z3  # type: ignore[import-untyped]
 
@@ -43,11 +42,9 @@ SPACER_OPTIONS: dict[str, object] = {
 
 #: How long past its deadline a query runs before the watchdog interrupts z3, in [s].
 GRACE_S = 0.05
-#: How long past its deadline a child process of :func:`in_child` may take to answer
-#: (its own queries time out at the deadline) before it is killed, in [s].
+#: How long past its deadline a solver's own process may take to answer (its own
+#: queries time out at the deadline) before it is killed, in [s].
 CHILD_GRACE_S = 0.05
-
-T = TypeVar("T")
 
 
 class Answer(enum.Enum):
@@ -189,45 +186,4 @@ def is_valid(formula: z3.BoolRef, deadline: Deadline | None = None, *, cap_s: fl
 
 
 class ChildFailed(Exception):
-    """The child process of :func:`in_child` raised or died; the message says how."""
-
-
-def in_child(work: Callable[[], T], deadline: Deadline | None) -> T | None:
-    """``work()``, in a forked child process that is killed at ``deadline`` (None: it did
-    not answer in time). ``work`` returns a picklable value (no z3 objects: they live in
-    one process). Without a deadline, or where processes cannot be forked, ``work``
-    runs in this process, under the usual watchdog of its queries. Raises
-    :class:`ChildFailed` when ``work`` raised in the child or the child died.
-    """
-    remaining = deadline.remaining() if deadline is not None else None
-    if remaining is None or "fork" not in multiprocessing.get_all_start_methods():
-        return work()
-    if remaining <= 0.0:
-        return None
-    context = multiprocessing.get_context("fork")
-    receiver, sender = context.Pipe(duplex=False)
-
-    def run() -> None:
-        try:
-            sender.send((True, work()))
-        except BaseException as error:  # the parent reports it; the child only exits
-            sender.send((False, f"{type(error).__name__}: {error}"))
-
-    child = context.Process(target=run, daemon=True)
-    child.start()
-    sender.close()
-    try:
-        if not receiver.poll(remaining + CHILD_GRACE_S):
-            return None
-        try:
-            ok, value = receiver.recv()
-        except EOFError:
-            raise ChildFailed(f"the child process died (exit code {child.exitcode})") from None
-        if not ok:
-            raise ChildFailed(str(value))
-        return value  # type: ignore[no-any-return]
-    finally:
-        receiver.close()
-        if child.is_alive():
-            child.kill()
-        child.join()
+    """A solver's own process (:mod:`carve.check.spacer_child`) failed; the message says how."""

@@ -20,7 +20,7 @@ import pytest
 from carve.check import pdr as pdr_module
 from carve.check.pdr import pdr
 from carve.check.portfolio import check
-from carve.check.solver import Answer, ChildFailed, Deadline, in_child
+from carve.check.solver import Answer, Deadline
 from carve.check.verdict import ENGINES, Verdict
 from carve.check.verify import verify
 from carve.model.contracts import BoundModel
@@ -102,26 +102,17 @@ def test_a_spent_deadline_makes_the_translation_stop_at_once_and_no_deadline_cha
     assert result.verdict is Verdict.UNKNOWN and result.reason == "timed out after 0 s (translating)"
 
 
-def _sleep_then(value: int) -> int:
-    time.sleep(5.0)
-    return value
-
-
-def _fail() -> int:
-    raise ValueError("no answer")
-
-
-def test_work_in_a_child_process_is_killed_at_its_deadline() -> None:
-    started = time.monotonic()
-    assert in_child(lambda: _sleep_then(1), Deadline(0.3)) is None
-    assert time.monotonic() - started < 0.3 + MARGIN
-
-
-def test_a_child_process_answers_in_plain_values_and_its_errors_are_reported() -> None:
-    assert in_child(lambda: {"x": 1, "ok": True}, Deadline(10.0)) == {"x": 1, "ok": True}
-    with pytest.raises(ChildFailed, match="ValueError: no answer"):
-        in_child(_fail, Deadline(10.0))
-    assert in_child(lambda: 7, None) == 7  # without a deadline: in this process
+def test_a_failing_spacer_process_is_reported_with_its_last_words(monkeypatch: pytest.MonkeyPatch,
+                                                                    tmp_path: Path) -> None:
+    module = families()
+    path = module.write(module.binary_tree(2), tmp_path)  # type: ignore[attr-defined]
+    tree = load_tree(path)
+    bound, props = load_for_tree(tmp_path / "properties.yaml", tree)
+    ts = translate(tree, bound, props.properties[0])
+    monkeypatch.setattr(pdr_module, "child_deadline", lambda remaining_s: "not a time")
+    outcome, proof = pdr(ts, deadline=Deadline(10.0), lemmas=[])
+    assert outcome.answer is Answer.UNKNOWN and outcome.reason.startswith("Spacer failed: the Spacer process failed: ")
+    assert "TypeError" in outcome.reason and proof is None
 
 
 @pytest.mark.slow
