@@ -120,6 +120,20 @@ def test_random_runs_are_runs_of_carves_model_and_their_counterexamples_runs_of_
                 assert problem is None, f"case {case}, {result.property.name}: {problem}"
 
 
+def test_a_counterexample_whose_tick_never_returns_is_a_run_of_the_fuzzer(tmp_path: Path) -> None:
+    from carve.check.explicit import check_all
+    from carve.check.verdict import Verdict
+
+    files, _ = KNOWN_CASES["endless_retry"]
+    loaded = load(files, tmp_path)
+    model = System(loaded.tree, loaded.bound, files.mode, files.period_ms)
+    traced = [r for r in check_all(model, loaded.properties.properties, timeout_s=5.0)
+              if r.verdict is Verdict.VIOLATED and r.trace is not None]
+    for result in traced:
+        assert result.trace is not None
+        assert runtime_rejects(ConcreteSystem(loaded), result.trace, result.property) is None
+
+
 # --- the concrete runs find the known violations ----------------------------------------------
 
 @pytest.mark.parametrize("name", sorted(KNOWN_CASES))

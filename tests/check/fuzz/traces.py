@@ -155,7 +155,12 @@ def _claim_problem(prop: Property, trace: Trace, views: list[ConcreteView], endl
     if prop.kind is PropertyKind.REACHABLE:
         return None if MonitorStatus.SATISFIED in statuses else "the runtime's run never reaches the formula"
     if is_liveness(prop):
-        if any(s is not MonitorStatus.PENDING for s in statuses[max(trace.loop_start or 0, 0):]):
+        if endless_at is not None:  # owed when the tick that never returns starts, owed forever
+            return None if statuses[-1] is MonitorStatus.PENDING else \
+                f"the property is not pending when tick {endless_at} never returns on the runtime"
+        if trace.loop_start is None:
+            return "a liveness counterexample without a loop nor a tick that never returns"
+        if any(s is not MonitorStatus.PENDING for s in statuses[trace.loop_start:]):
             return "the property is not pending all along the runtime's run of the loop"
         return None
     return None if MonitorStatus.VIOLATED in statuses else "the runtime's run does not violate the property"
