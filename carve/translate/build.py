@@ -37,7 +37,9 @@ from carve.runtime.machine import TickMode
 from carve.runtime.status import FAILURE, IDLE, RUNNING, SUCCESS
 from carve.translate import budget
 from carve.translate.exprs import SNum, from_domain, to_term
-from carve.translate.semantics import SEQUENCES, TIMERS, Unrolling
+from carve.translate.nodes.sequences import SEQUENCES
+from carve.translate.nodes.timers import TIMERS
+from carve.translate.semantics import Unrolling
 from carve.translate.terms import FALSE, TRUE, Fin, and_, is_false, ite_int, not_, or_
 from carve.translate.ts import Event, TransitionSystem, Var
 

@@ -16,7 +16,7 @@ import z3  # type: ignore[import-untyped]
 from carve.model.ir import Node, Tree
 from carve.runtime.status import FAILURE, IDLE, RUNNING, SUCCESS
 from carve.translate import budget
-from carve.translate.semantics import REACTIVE, SEQUENCES
+from carve.translate.nodes.sequences import REACTIVE, SEQUENCES
 from carve.translate.terms import and_, not_, or_
 
 SINGLE_RUNNING = set(SEQUENCES) | set(REACTIVE) | {"IfThenElse", "WhileDoElse", "TryCatch"} | {

@@ -1,14 +1,16 @@
 """BT.CPP 4.10's tick semantics, executed symbolically: one root tick as terms.
 
-Every runner of :mod:`carve.runtime.nodes` has its counterpart here, written in the same
-order of statements. A node is *executed under a guard*, the condition under which the
-runtime would execute it at that point; every write becomes ``new = If(guard, value,
-old)`` (on :class:`~carve.translate.terms.Fin` values: per value, its condition), so
-later code sees exactly what the runtime would see on each path. Loops that run over
-children are unrolled over the (static) children; the Repeat/Retry loop runs its child
-at most twice per tick (the second time from IDLE, which either yields or ends the
-loop), so it is unrolled twice. tickOnce's wake-up passes are unrolled ``passes`` times;
-a tick that would need another pass sets the *overflow* condition.
+Every runner of :mod:`carve.runtime.nodes` has its counterpart in the module of the same
+name in :mod:`carve.translate.nodes`, written in the same order of statements; this
+module holds what they share (the symbolic machine, execute and halt with their
+dispatch tables, scripts, snapshots). A node is *executed under a guard*, the condition
+under which the runtime would execute it at that point; every write becomes ``new =
+If(guard, value, old)`` (on :class:`~carve.translate.terms.Fin` values: per value, its
+condition), so later code sees exactly what the runtime would see on each path. Loops
+that run over children are unrolled over the (static) children; the Repeat/Retry loop
+runs its child at most twice per tick (the second time from IDLE, which either yields or
+ends the loop), so it is unrolled twice. tickOnce's wake-up passes are unrolled
+``passes`` times; a tick that would need another pass sets the *overflow* condition.
 """
 
 from __future__ import annotations
@@ -26,30 +28,34 @@ from carve.model.ir import Category, Node, PortKind, Tree
 from carve.model.observables import STATUS_VALUES as STATUS_NUMBERS
 from carve.model.world import Assignment, Domain, Kind, Variable
 from carve.runtime.blackboard import ScopeResolver
-from carve.runtime.machine import HALTED
 from carve.runtime.nodes.base import as_int, port_bool
-from carve.runtime.nodes.branching import _cases_equal
-from carve.runtime.nodes.parallel import threshold
-from carve.runtime.status import FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS, parse_status
+from carve.runtime.status import FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS
 from carve.translate import budget
 from carve.translate.exprs import SBool, SEnum, SNum, SStr, SymVal, Translator, Unsupported, from_domain, merge, \
     to_term
+from carve.translate.nodes import branching, decorators, leaves, parallel, sequences, timers
+from carve.translate.nodes.sequences import REACTIVE, SEQUENCES
+from carve.translate.nodes.timers import TIMERS
 from carve.translate.terms import FALSE, TRUE, Fin, and_, is_false, is_true, ite_int, not_, or_
 
 STATUS_VALUES = (IDLE, RUNNING, SUCCESS, FAILURE)
-#: Node types whose runners this module reproduces.
-SEQUENCES = {"Sequence": (SUCCESS, FAILURE, False, False), "SequenceWithMemory": (SUCCESS, FAILURE, True, True),
-             "AsyncSequence": (SUCCESS, FAILURE, True, False), "Fallback": (FAILURE, SUCCESS, False, False),
-             "FallbackStar": (FAILURE, SUCCESS, False, False), "AsyncFallback": (FAILURE, SUCCESS, True, False)}
-REACTIVE = {"ReactiveSequence": (SUCCESS, FAILURE), "ReactiveFallback": (FAILURE, SUCCESS)}
 DECORATORS = {"Inverter", "ForceSuccess", "ForceFailure", "Repeat", "RetryUntilSuccessful", "KeepRunningUntilFailure",
               "RunOnce", "Precondition", "BlackboardCheckInt", "BlackboardCheckDouble", "BlackboardCheckString",
               "SubTree", "Timeout", "Delay"}
-TIMERS = {"Timeout", "Delay", "Sleep"}
 BUILTIN_LEAVES = {"AlwaysSuccess", "AlwaysFailure", "Script", "ScriptCondition", "SetBlackboard", "UnsetBlackboard",
                   "Sleep"}
 CONTROLS = set(SEQUENCES) | set(REACTIVE) | {"Parallel", "ParallelAll", "IfThenElse", "WhileDoElse", "TryCatch"} | {
     f"Switch{n}" for n in range(2, 7)}
+
+#: A family's tick of one node under a guard, and the node-specific part of its halt
+#: (the memory it resets; :meth:`Unrolling.halt` then halts the children and sets IDLE).
+Tick = Callable[["Unrolling", Node, z3.BoolRef], Fin]
+Halt = Callable[["Unrolling", Node, z3.BoolRef], None]
+#: Node types whose runners the translation reproduces (external leaves aside), by family.
+TICKS: dict[str, Tick] = {**sequences.TICKS, **parallel.TICKS, **branching.TICKS, **decorators.TICKS,
+                          **timers.TICKS, **leaves.TICKS}
+HALTS: dict[str, Halt] = {**sequences.HALTS, **parallel.HALTS, **branching.HALTS, **decorators.HALTS,
+                          **timers.HALTS}
 
 Mem = dict[str, Fin | z3.ArithRef]
 
@@ -134,7 +140,7 @@ class Unrolling:
 
     # --- static structure -------------------------------------------------------------
 
-    def _fail(self, what: str, node: Node) -> Unsupported:
+    def fail(self, what: str, node: Node) -> Unsupported:
         return Unsupported(f"{what} ({node.name}, {node.location})")
 
     def literal_port(self, node: Node, name: str, default: str | None) -> str | None:
@@ -142,7 +148,7 @@ class Unrolling:
         if value is None:
             return default
         if value.kind is not PortKind.LITERAL:
-            raise self._fail(f"the port '{name}' of {node.id} read from the blackboard ('{value.text}')", node)
+            raise self.fail(f"the port '{name}' of {node.id} read from the blackboard ('{value.text}')", node)
         return value.text
 
     def int_port(self, node: Node, name: str, default: str | None = None) -> int:
@@ -150,16 +156,16 @@ class Unrolling:
         try:
             return as_int(text, node, name)
         except CarveError as error:
-            raise self._fail(f"the port '{name}' of {node.id} is not an integer: {error.message}", node) from None
+            raise self.fail(f"the port '{name}' of {node.id} is not an integer: {error.message}", node) from None
 
     def bool_port(self, node: Node, name: str, default: str) -> bool:
         text = self.literal_port(node, name, default)
         try:
             return port_bool(text, node, name)
         except CarveError as error:
-            raise self._fail(f"the port '{name}' of {node.id}: {error.message}", node) from None
+            raise self.fail(f"the port '{name}' of {node.id}: {error.message}", node) from None
 
-    def _ticks(self, msec: int) -> int:
+    def ticks(self, msec: int) -> int:
         return max(0, math.ceil(msec / self.period_ms)) if msec > 0 else 0
 
     def _layout(self) -> Layout:
@@ -198,10 +204,10 @@ class Unrolling:
             elif kind in ("Timeout", "Delay"):
                 msec = self.int_port(node, "msec" if kind == "Timeout" else "delay_msec")
                 f = [("started", "bool", 0, 1), ("flag", "bool", 0, 1), ("armed", "bool", 0, 1),
-                     ("rem", "int", 0, self._ticks(max(msec, 0)))]
+                     ("rem", "int", 0, self.ticks(max(msec, 0)))]
             elif kind == "Sleep":
                 msec = self.int_port(node, "msec")
-                f = [("armed", "bool", 0, 1), ("rem", "int", 0, self._ticks(max(msec, 0)))]
+                f = [("armed", "bool", 0, 1), ("rem", "int", 0, self.ticks(max(msec, 0)))]
             if f:
                 fields[node.uid] = tuple(f)
         return Layout(fields)
@@ -599,37 +605,14 @@ class Unrolling:
         pending.clear()
 
     def halt(self, node: Node, g: z3.BoolRef) -> None:
-        kind, uid = node.id, node.uid
         if node.external:
-            self._halt_leaf(node, g)
+            leaves.halt_leaf(self, node, g)
             return
-        if kind in SEQUENCES:
-            if not SEQUENCES[kind][3]:
-                self.set_mem(uid, "idx", g, 0)
-                self.set_mem(uid, "skipped", g, 0)
-        elif kind == "Parallel":
-            self._clear_parallel(node, g, True)
-        elif kind == "ParallelAll":
-            self._clear_parallel(node, g, False)
-        elif kind == "IfThenElse":
-            self.set_mem(uid, "branch", g, 0)
-        elif kind in CONTROLS and kind.startswith("Switch"):
-            self.set_mem(uid, "running", g, -1)
-        elif kind == "TryCatch":
-            self._halt_try_catch(node, g)
-        elif kind in ("Repeat", "RetryUntilSuccessful"):
-            self.set_mem(uid, "count", g, 0)
-        elif kind in ("Timeout", "Delay"):
-            for name in ("started", "flag", "armed"):
-                self.set_mem(uid, name, g, False)
-            self.set_mem(uid, "rem", g, 0)
-        elif kind == "Sleep":
-            self.set_mem(uid, "armed", g, False)
-            self.set_mem(uid, "rem", g, 0)
-            self.set_status(uid, g, IDLE)
-            return
+        clear = HALTS.get(node.id)
+        if clear is not None:
+            clear(self, node, g)
         self.reset_children(node, g)
-        self.set_status(uid, g, IDLE)
+        self.set_status(node.uid, g, IDLE)
 
     # --- tick dispatch ------------------------------------------------------------------
 
@@ -637,113 +620,15 @@ class Unrolling:
         if is_false(g):
             return Fin.const(IDLE)
         if node.external:
-            return self._leaf(node, g)
-        kind = node.id
-        if kind in SEQUENCES:
-            return self._sequence(node, g)
-        if kind in REACTIVE:
-            return self._reactive(node, g)
-        if kind == "Parallel":
-            return self._parallel(node, g)
-        if kind == "ParallelAll":
-            return self._parallel_all(node, g)
-        if kind == "IfThenElse":
-            return self._if_then_else(node, g)
-        if kind == "WhileDoElse":
-            return self._while_do_else(node, g)
-        if kind in CONTROLS and kind.startswith("Switch"):
-            return self._switch(node, g)
-        if kind == "TryCatch":
-            return self._try_catch(node, g)
-        if kind == "Inverter":
-            return self._inverter(node, g)
-        if kind in ("ForceSuccess", "ForceFailure"):
-            return self._force(node, g, SUCCESS if kind == "ForceSuccess" else FAILURE)
-        if kind == "Repeat":
-            return self._repeat(node, g)
-        if kind == "RetryUntilSuccessful":
-            return self._retry(node, g)
-        if kind == "KeepRunningUntilFailure":
-            return self._keep_running(node, g)
-        if kind == "RunOnce":
-            return self._run_once(node, g)
-        if kind == "Precondition":
-            return self._precondition(node, g)
-        if kind.startswith("BlackboardCheck"):
-            return self._blackboard_check(node, g)
-        if kind == "SubTree":
-            return self._subtree(node, g)
-        if kind == "Timeout":
-            return self._timeout(node, g)
-        if kind == "Delay":
-            return self._delay(node, g)
-        if kind == "Sleep":
-            return self._sleep(node, g)
-        if kind == "AlwaysSuccess":
-            return Fin.const(SUCCESS)
-        if kind == "AlwaysFailure":
-            return Fin.const(FAILURE)
-        if kind in ("Script", "ScriptCondition"):
-            return self._script(node, g)
-        if kind == "SetBlackboard":
-            return self._set_blackboard(node, g)
-        if kind == "UnsetBlackboard":
-            raise self._fail("UnsetBlackboard (removing an entry)", node)
-        raise self._fail(f"the node type '{kind}'", node)
+            return leaves.tick_leaf(self, node, g)
+        run = TICKS.get(node.id)
+        if run is None:
+            raise self.fail(f"the node type '{node.id}'", node)
+        return run(self, node, g)
 
-    # --- control nodes ------------------------------------------------------------------
+    # --- shared by the families (carve.translate.nodes) --------------------------------
 
-    def _sequence(self, node: Node, g: z3.BoolRef) -> Fin:
-        advance, stop, yields, keeps_index = SEQUENCES[node.id]
-        uid = node.uid
-        children = node.children
-        count = len(children)
-        index = self.mem(uid, "idx")
-        skipped = Fin.ite(self.st(uid).is_(IDLE), Fin.const(0), self.mem(uid, "skipped"))
-        self.set_status(uid, g, RUNNING)
-        returns: list[tuple[z3.BoolRef, Fin]] = []
-        pending: dict[int, list[z3.BoolRef]] = {}
-        go = g
-        for i, child in enumerate(children):
-            at = and_(go, index.is_(i))
-            if is_false(at):
-                continue
-            before = self.st(child.uid)
-            result = self.execute(child, at)
-            running = and_(at, result.is_(RUNNING))
-            self.set_mem(uid, "idx", running, i)
-            self.set_mem(uid, "skipped", running, skipped)
-            returns.append((running, Fin.const(RUNNING)))
-            advanced = and_(at, result.is_(advance))
-            index = Fin.ite(advanced, Fin.const(i + 1), index)
-            yielded = FALSE
-            if yields and i + 1 < count:
-                yielded = and_(advanced, before.is_(IDLE))
-                self.set_mem(uid, "idx", yielded, i + 1)
-                self.set_mem(uid, "skipped", yielded, skipped)
-                self.frame.wake = or_(self.frame.wake, yielded)
-                returns.append((yielded, Fin.const(RUNNING)))
-            stopped = and_(at, result.is_(stop))
-            if keeps_index:
-                self.defer_reset(node, pending, stopped, range(i, count))
-                self.set_mem(uid, "idx", stopped, i)
-            else:
-                self.defer_reset(node, pending, stopped)
-                self.set_mem(uid, "idx", stopped, 0)
-            self.set_mem(uid, "skipped", stopped, skipped)
-            returns.append((stopped, Fin.const(stop)))
-            skip = and_(at, result.is_(SKIPPED))
-            index = Fin.ite(skip, Fin.const(i + 1), index)
-            skipped = Fin.ite(skip, skipped.map(lambda s: int(s) + 1), skipped)  # type: ignore[call-overload]
-            go = and_(go, not_(or_(running, yielded, stopped)))
-        self.defer_reset(node, pending, go)
-        self.flush(node, pending)
-        self.set_mem(uid, "idx", go, 0)
-        self.set_mem(uid, "skipped", go, 0)
-        returns.append((go, skipped.map(lambda s: SKIPPED if s == count else advance)))
-        return self._returns(returns)
-
-    def _returns(self, returns: list[tuple[z3.BoolRef, Fin]]) -> Fin:
+    def join(self, returns: list[tuple[z3.BoolRef, Fin]]) -> Fin:
         """The status of disjoint return points."""
         cases: list[tuple[Hashable, z3.BoolRef]] = []
         for condition, status in returns:
@@ -752,186 +637,8 @@ class Unrolling:
             cases += [(v, and_(condition, c)) for v, c in status.cases]
         return Fin(cases) if cases else Fin.const(IDLE)
 
-    def _reactive(self, node: Node, g: z3.BoolRef) -> Fin:
-        advance, stop = REACTIVE[node.id]
-        self.set_status(node.uid, g, RUNNING)
-        children = node.children
-        returns: list[tuple[z3.BoolRef, Fin]] = []
-        pending: dict[int, list[z3.BoolRef]] = {}
-        go = g
-        all_skipped = TRUE
-        for index, child in enumerate(children):
-            at = go
-            result = self.execute(child, at)
-            all_skipped = and_(all_skipped, result.is_(SKIPPED))
-            running = and_(at, result.is_(RUNNING))
-            self.defer_reset(node, pending, running, range(0, index))
-            self.defer_reset(node, pending, running, range(index + 1, len(children)))
-            returns.append((running, Fin.const(RUNNING)))
-            stopped = and_(at, result.is_(stop))
-            self.defer_reset(node, pending, stopped)
-            returns.append((stopped, Fin.const(stop)))
-            self.halt_child(node, index, and_(at, result.is_(SKIPPED)))
-            go = and_(at, not_(or_(running, stopped)))
-        self.defer_reset(node, pending, go)
-        self.flush(node, pending)
-        returns.append((go, Fin.ite(all_skipped, Fin.const(SKIPPED), Fin.const(advance))))
-        return self._returns(returns)
-
-    def _parallel_thresholds(self, node: Node, default_success: str, default_failure: str | None,
-                             g: z3.BoolRef) -> tuple[int, int, int]:
-        count = len(node.children)
-        success_value = self.int_port(node, "success_count", default_success) if default_failure is not None else 0
-        required = threshold(success_value, count)
-        port = "failure_count" if default_failure is not None else "max_failures"
-        max_failures = threshold(self.int_port(node, port, default_failure or default_success), count)
-        if count < required or count < max_failures:
-            self.error(g, f"{node.name}: a threshold is larger than its {count} children ({node.location})")
-        return success_value, required, max_failures
-
-    def _clear_parallel(self, node: Node, g: z3.BoolRef, counts_successes: bool) -> None:
-        uid = node.uid
-        for i in range(len(node.children)):
-            self.set_mem(uid, f"done{i}", g, False)
-        if counts_successes:
-            self.set_mem(uid, "succ", g, 0)
-        self.set_mem(uid, "fail", g, 0)
-
-    def _parallel(self, node: Node, g: z3.BoolRef) -> Fin:
-        uid = node.uid
-        count = len(node.children)
-        success_value, required, max_failures = self._parallel_thresholds(node, "-1", "1", g)
-        self.set_status(uid, g, RUNNING)
-        done = [self.mem(uid, f"done{i}") for i in range(count)]
-        successes, failures = self.mem(uid, "succ"), self.mem(uid, "fail")
-        skipped = Fin.const(0)
-        returns: list[tuple[z3.BoolRef, Fin]] = []
-        pending: dict[int, list[z3.BoolRef]] = {}
-        go = g
-        for i, child in enumerate(node.children):
-            ticked = and_(go, done[i].is_(False))
-            result = self.execute(child, ticked)
-            skip = and_(ticked, result.is_(SKIPPED))
-            skipped = Fin.ite(skip, skipped.map(lambda s: int(s) + 1), skipped)  # type: ignore[call-overload]
-            success = and_(ticked, result.is_(SUCCESS))
-            failure = and_(ticked, result.is_(FAILURE))
-            done[i] = Fin.ite(or_(success, failure), Fin.const(True), done[i])
-            successes = Fin.ite(success, successes.map(lambda s: int(s) + 1), successes)  # type: ignore[call-overload]
-            failures = Fin.ite(failure, failures.map(lambda s: int(s) + 1), failures)  # type: ignore[call-overload]
-            enough = successes.in_([v for v in range(count + 1) if v >= required])
-            if success_value < 0:
-                total = Fin.combine(lambda a, b: int(a) + int(b), successes, skipped)  # type: ignore[call-overload]
-                enough = or_(enough, total.in_([v for v in range(2 * count + 1) if v >= required]))
-            succeeded = and_(go, enough)
-            self._clear_parallel(node, succeeded, True)
-            self.defer_reset(node, pending, succeeded)
-            returns.append((succeeded, Fin.const(SUCCESS)))
-            hopeless = failures.in_([v for v in range(count + 1) if count - v < required or v == max_failures])
-            failed = and_(go, not_(enough), hopeless)
-            self._clear_parallel(node, failed, True)
-            self.defer_reset(node, pending, failed)
-            returns.append((failed, Fin.const(FAILURE)))
-            go = and_(go, not_(succeeded), not_(failed))
-        self.flush(node, pending)
-        for i in range(count):
-            self.set_mem(uid, f"done{i}", go, done[i])
-        self.set_mem(uid, "succ", go, successes)
-        self.set_mem(uid, "fail", go, failures)
-        returns.append((go, skipped.map(lambda s: SKIPPED if s == count else RUNNING)))
-        return self._returns(returns)
-
-    def _parallel_all(self, node: Node, g: z3.BoolRef) -> Fin:
-        uid = node.uid
-        count = len(node.children)
-        max_failures = threshold(self.int_port(node, "max_failures", "1"), count)
-        if count < max_failures:
-            self.error(g, f"{node.name}: max_failures is larger than its {count} children ({node.location})")
-        self.set_status(uid, g, RUNNING)
-        done = [self.mem(uid, f"done{i}") for i in range(count)]
-        failures = self.mem(uid, "fail")
-        skipped = Fin.const(0)
-        for i, child in enumerate(node.children):
-            ticked = and_(g, done[i].is_(False))
-            result = self.execute(child, ticked)
-            success = and_(ticked, result.is_(SUCCESS))
-            failure = and_(ticked, result.is_(FAILURE))
-            done[i] = Fin.ite(or_(success, failure), Fin.const(True), done[i])
-            failures = Fin.ite(failure, failures.map(lambda s: int(s) + 1), failures)  # type: ignore[call-overload]
-            skip = and_(ticked, result.is_(SKIPPED))
-            skipped = Fin.ite(skip, skipped.map(lambda s: int(s) + 1), skipped)  # type: ignore[call-overload]
-        completed = Fin.const(0)
-        for flag in done:
-            completed = Fin.combine(lambda a, b: int(a) + (1 if b else 0), completed, flag)  # type: ignore[call-overload]
-        all_skipped = and_(g, skipped.is_(count))
-        total = Fin.combine(lambda a, b: int(a) + int(b), skipped, completed)  # type: ignore[call-overload]
-        finished = and_(g, not_(all_skipped), total.in_([v for v in range(2 * count + 1) if v >= count]))
-        self.reset_children(node, finished)
-        self._clear_parallel(node, finished, False)
-        keep = and_(g, not_(finished))
-        for i in range(count):
-            self.set_mem(uid, f"done{i}", keep, done[i])
-        self.set_mem(uid, "fail", keep, failures)
-        verdict = failures.map(lambda f: FAILURE if int(f) >= max_failures else SUCCESS)  # type: ignore[call-overload]
-        return self._returns([(all_skipped, Fin.const(SKIPPED)), (finished, verdict),
-                              (and_(g, not_(all_skipped), not_(finished)), Fin.const(RUNNING))])
-
-    def _if_then_else(self, node: Node, g: z3.BoolRef) -> Fin:
-        uid = node.uid
-        three = len(node.children) >= 3
-        self.set_status(uid, g, RUNNING)
-        branch = self.mem(uid, "branch")
-        choosing = and_(g, branch.is_(0))
-        condition = self.execute(node.children[0], choosing)
-        returns: list[tuple[z3.BoolRef, Fin]] = [(and_(choosing, condition.is_(RUNNING)), Fin.const(RUNNING))]
-        branch = Fin.ite(and_(choosing, condition.is_(SUCCESS)), Fin.const(1), branch)
-        failed = and_(choosing, condition.is_(FAILURE))
-        if three:
-            branch = Fin.ite(failed, Fin.const(2), branch)
-        else:
-            returns.append((failed, Fin.const(FAILURE)))
-        bad = and_(choosing, condition.in_((SKIPPED, IDLE)))
-        self.error(bad, f"the condition of {node.name} returned SKIPPED ({node.location})")
-        go = and_(g, not_(or_(and_(choosing, condition.in_((RUNNING, SKIPPED, IDLE))),
-                                FALSE if three else failed)))
-        pending: dict[int, list[z3.BoolRef]] = {}
-        for b in (1, 2) if three else (1,):
-            at = and_(go, branch.is_(b))
-            result = self.execute(node.children[b], at)
-            running = and_(at, result.is_(RUNNING))
-            self.set_mem(uid, "branch", running, b)
-            returns.append((running, Fin.const(RUNNING)))
-            finished = and_(at, not_(result.is_(RUNNING)))
-            self.defer_reset(node, pending, finished)
-            self.set_mem(uid, "branch", finished, 0)
-            returns.append((finished, result))
-        self.flush(node, pending)
-        return self._returns(returns)
-
-    def _while_do_else(self, node: Node, g: z3.BoolRef) -> Fin:
-        three = len(node.children) == 3
-        self.set_status(node.uid, g, RUNNING)
-        condition = self.execute(node.children[0], g)
-        returns: list[tuple[z3.BoolRef, Fin]] = [(and_(g, condition.is_(RUNNING)), Fin.const(RUNNING))]
-        on_success = and_(g, condition.is_(SUCCESS))
-        if three:
-            self.halt_child(node, 2, on_success)
-        do = self.execute(node.children[1], on_success)
-        on_failure = and_(g, condition.is_(FAILURE))
-        if three:
-            self.halt_child(node, 1, on_failure)
-            otherwise = self.execute(node.children[2], on_failure)
-        else:
-            otherwise = Fin.const(FAILURE)
-        self.error(and_(g, condition.in_((SKIPPED, IDLE))),
-                   f"the condition of {node.name} returned SKIPPED ({node.location})")
-        result = self._returns([(on_success, do), (on_failure, otherwise)])
-        decided = or_(on_success, on_failure)
-        running = and_(decided, result.is_(RUNNING))
-        returns.append((running, Fin.const(RUNNING)))
-        finished = and_(decided, not_(result.is_(RUNNING)))
-        self.reset_children(node, finished)
-        returns.append((finished, result))
-        return self._returns(returns)
+    def reset_child(self, node: Node, g: z3.BoolRef) -> None:
+        self.halt_child(node, 0, g)
 
     def port_values(self, node: Node, port: str) -> list[tuple[object, z3.BoolRef]]:
         """The port's possible values as the runtime holds them, with their conditions."""
@@ -944,11 +651,11 @@ class Unrolling:
         key = self.resolver.resolve(node.scope, "@" + value.key if value.kind is PortKind.ROOT_ENTRY else value.key)
         variable = self.variables.get(key)
         if variable is None or not variable.blackboard:
-            raise self._fail(f"the port '{port}' reads the entry '{value.text}', which is not a typed blackboard "
-                             "entry of the world", node)
+            raise self.fail(f"the port '{port}' reads the entry '{value.text}', which is not a typed blackboard "
+                            "entry of the world", node)
         domain = variable.domain
         if len(domain.values()) > 4096:
-            raise self._fail(f"the port '{port}' reads an entry with {len(domain.values())} values", node)
+            raise self.fail(f"the port '{port}' reads an entry with {len(domain.values())} values", node)
         current = self.frame.vals[key]
         out: list[tuple[object, z3.BoolRef]] = []
         for v in domain.values():
@@ -962,455 +669,21 @@ class Unrolling:
             out.append((v, condition))
         return out
 
-    def _switch(self, node: Node, g: z3.BoolRef) -> Fin:
-        uid = node.uid
-        cases_count = len(node.children) - 1
-        variable = self.port_values(node, "variable")
-        case_values = [self.port_values(node, f"case_{i}") for i in range(1, len(node.children))]
-        match_cases: list[tuple[Hashable, z3.BoolRef]] = []
-        for v, cv in variable:
-            for case in case_values:
-                if len(case) != 1:
-                    raise self._fail("a Switch case read from the blackboard", node)
-            match = cases_count
-            if v is not None:
-                for index, case in enumerate(case_values):
-                    text = case[0][0]
-                    if text is not None and _cases_equal(v, text, self.enums):  # type: ignore[arg-type]
-                        match = index
-                        break
-            match_cases.append((match, cv))
-        matched = Fin(match_cases)
-        running = self.mem(uid, "running")
-        for j in range(cases_count + 1):
-            self.halt_child(node, j, and_(g, running.is_(j), not_(matched.is_(j))))
-        self.set_status(uid, g, RUNNING)
-        results = []
-        for j, child in enumerate(node.children):
-            at = and_(g, matched.is_(j))
-            results.append((at, self.execute(child, at)))
-        result = self._returns(results)
-        self.set_mem(uid, "running", and_(g, result.is_(SKIPPED)), -1)
-        self.set_mem(uid, "running", and_(g, result.is_(RUNNING)), matched)
-        finished = and_(g, result.in_((SUCCESS, FAILURE)))
-        self.reset_children(node, finished)
-        self.set_mem(uid, "running", finished, -1)
-        return result
-
-    def _try_catch(self, node: Node, g: z3.BoolRef) -> Fin:
-        uid = node.uid
-        idle = self.st(uid).is_(IDLE)
-        index = self.mem(uid, "idx")
-        skipped = Fin.ite(idle, Fin.const(0), self.mem(uid, "skipped"))
-        in_catch = Fin.ite(idle, Fin.const(False), self.mem(uid, "in_catch"))
-        self.set_status(uid, g, RUNNING)
-        tries = len(node.children) - 1
-        returns: list[tuple[z3.BoolRef, Fin]] = []
-        failures: dict[int, list[z3.BoolRef]] = {}
-        pending: dict[int, list[z3.BoolRef]] = {}
-        go = and_(g, in_catch.is_(False))
-        for i in range(tries):
-            at = and_(go, index.is_(i))
-            if is_false(at):
-                continue
-            result = self.execute(node.children[i], at)
-            running = and_(at, result.is_(RUNNING))
-            self.set_mem(uid, "idx", running, i)
-            self.set_mem(uid, "skipped", running, skipped)
-            self.set_mem(uid, "in_catch", running, False)
-            returns.append((running, Fin.const(RUNNING)))
-            failed = and_(at, result.is_(FAILURE))
-            self.defer_reset(node, failures, failed)
-            index = Fin.ite(failed, Fin.const(0), index)
-            in_catch = Fin.ite(failed, Fin.const(True), in_catch)
-            self.error(and_(at, result.is_(IDLE)), f"a child of {node.name} returned IDLE ({node.location})")
-            skip = and_(at, result.is_(SKIPPED))
-            skipped = Fin.ite(skip, skipped.map(lambda s: int(s) + 1), skipped)  # type: ignore[call-overload]
-            index = Fin.ite(and_(at, result.in_((SKIPPED, SUCCESS))), Fin.const(i + 1), index)
-            go = and_(go, not_(or_(running, failed)))
-        self.flush(node, failures)
-        self.defer_reset(node, pending, go)
-        self.set_mem(uid, "idx", go, 0)
-        self.set_mem(uid, "skipped", go, 0)
-        self.set_mem(uid, "in_catch", go, False)
-        returns.append((go, skipped.map(lambda s: SKIPPED if s == tries else SUCCESS)))
-        catching = and_(g, in_catch.is_(True))
-        result = self.execute(node.children[-1], catching)
-        running = and_(catching, result.is_(RUNNING))
-        self.set_mem(uid, "idx", running, 0)
-        self.set_mem(uid, "skipped", running, skipped)
-        self.set_mem(uid, "in_catch", running, True)
-        returns.append((running, Fin.const(RUNNING)))
-        finished = and_(catching, not_(result.is_(RUNNING)))
-        self.defer_reset(node, pending, finished)
-        self.flush(node, pending)
-        self.set_mem(uid, "idx", finished, 0)
-        self.set_mem(uid, "skipped", finished, skipped)
-        self.set_mem(uid, "in_catch", finished, False)
-        returns.append((finished, Fin.const(FAILURE)))
-        return self._returns(returns)
-
-    def _halt_try_catch(self, node: Node, g: z3.BoolRef) -> None:
-        uid = node.uid
-        if self.bool_port(node, "catch_on_halt", "false"):
-            catch = and_(g, self.mem(uid, "in_catch").is_(False), self.st(uid).in_((RUNNING, SUCCESS, FAILURE)))
-            for i in range(len(node.children) - 1):
-                self.halt_child(node, i, catch)
-            result = self.execute(node.children[-1], catch)
-            self.halt_child(node, len(node.children) - 1, and_(catch, result.is_(RUNNING)))
-        self.set_mem(uid, "idx", g, 0)
-        self.set_mem(uid, "skipped", g, 0)
-        self.set_mem(uid, "in_catch", g, False)
-
-    # --- decorators -----------------------------------------------------------------------
-
-    def _reset_child(self, node: Node, g: z3.BoolRef) -> None:
-        self.halt_child(node, 0, g)
-
-    def _inverter(self, node: Node, g: z3.BoolRef) -> Fin:
-        self.set_status(node.uid, g, RUNNING)
-        result = self.execute(node.children[0], g)
-        self._reset_child(node, and_(g, result.in_((SUCCESS, FAILURE))))
-        self.error(and_(g, result.is_(IDLE)), f"the child of {node.name} returned IDLE ({node.location})")
-        return result.map(lambda s: FAILURE if s == SUCCESS else SUCCESS if s == FAILURE else s)
-
-    def _force(self, node: Node, g: z3.BoolRef, forced: int) -> Fin:
-        self.set_status(node.uid, g, RUNNING)
-        result = self.execute(node.children[0], g)
-        self._reset_child(node, and_(g, result.in_((SUCCESS, FAILURE))))
-        return result.map(lambda s: forced if s in (SUCCESS, FAILURE) else s)
-
-    def _loop(self, node: Node, g: z3.BoolRef, limit: int, counted: int) -> Fin:
-        """Repeat (``counted`` = SUCCESS) and RetryUntilSuccessful (FAILURE)."""
-        uid = node.uid
-        child = node.children[0]
-        other = FAILURE if counted == SUCCESS else SUCCESS
-        tracked = limit > 0
-        count = self.mem(uid, "count") if tracked else Fin.const(0)
-
-        def more(value: Hashable) -> bool:
-            return int(value) < limit or limit == -1  # type: ignore[call-overload]
-
-        self.set_status(uid, g, RUNNING)
-        returns: list[tuple[z3.BoolRef, Fin]] = []
-        exits = and_(g, not_(count.in_([v for v in count.values() if more(v)])))
-        go = and_(g, not_(exits))
-        for iteration in range(2):
-            if is_false(go):
-                break
-            before = self.st(child.uid) if iteration == 0 else Fin.const(IDLE)
-            result = self.execute(child, go)
-            hit = and_(go, result.is_(counted))
-            if tracked:
-                count = Fin.ite(hit, count.map(lambda c: int(c) + 1), count)  # type: ignore[call-overload]
-            loop = count.in_([v for v in count.values() if more(v)]) if tracked else TRUE
-            if counted == SUCCESS:
-                self._reset_child(node, hit)
-            else:
-                self._reset_child(node, hit)
-            yielded = and_(hit, before.is_(IDLE), loop)
-            if tracked:
-                self.set_mem(uid, "count", yielded, count)
-            self.frame.wake = or_(self.frame.wake, yielded)
-            returns.append((yielded, Fin.const(RUNNING)))
-            exits = or_(exits, and_(hit, not_(loop)))
-            ended = and_(go, result.is_(other))
-            if counted == SUCCESS:  # Repeat: FAILURE -> count 0, FAILURE
-                if tracked:
-                    self.set_mem(uid, "count", ended, 0)
-                self._reset_child(node, ended)
-                returns.append((ended, Fin.const(FAILURE)))
-            else:  # Retry: SUCCESS -> count 0, SUCCESS
-                if tracked:
-                    self.set_mem(uid, "count", ended, 0)
-                self._reset_child(node, ended)
-                returns.append((ended, Fin.const(SUCCESS)))
-            running = and_(go, result.is_(RUNNING))
-            if tracked:
-                self.set_mem(uid, "count", running, count)
-            returns.append((running, Fin.const(RUNNING)))
-            skipped = and_(go, result.is_(SKIPPED))
-            if tracked:
-                self.set_mem(uid, "count", skipped, count)
-            if counted == FAILURE:
-                self._reset_child(node, skipped)
-            returns.append((skipped, Fin.const(SKIPPED)))
-            self.error(and_(go, result.is_(IDLE)), f"the child of {node.name} returned IDLE ({node.location})")
-            go = and_(hit, not_(yielded), loop)
-        # Two iterations suffice: the second starts from IDLE, so it yields or leaves the loop.
-        if tracked:
-            self.set_mem(uid, "count", exits, 0)
-        returns.append((exits, Fin.const(SUCCESS if counted == SUCCESS else FAILURE)))
-        return self._returns(returns)
-
-    def _repeat(self, node: Node, g: z3.BoolRef) -> Fin:
-        return self._loop(node, g, self.int_port(node, "num_cycles"), SUCCESS)
-
-    def _retry(self, node: Node, g: z3.BoolRef) -> Fin:
-        return self._loop(node, g, self.int_port(node, "num_attempts"), FAILURE)
-
-    def _keep_running(self, node: Node, g: z3.BoolRef) -> Fin:
-        self.set_status(node.uid, g, RUNNING)
-        result = self.execute(node.children[0], g)
-        self._reset_child(node, and_(g, result.in_((SUCCESS, FAILURE))))
-        return result.map(lambda s: FAILURE if s == FAILURE else RUNNING)
-
-    def _run_once(self, node: Node, g: z3.BoolRef) -> Fin:
-        uid = node.uid
-        then_skip = self.bool_port(node, "then_skip", "true")
-        stored = self.mem(uid, "stored")
-        done = and_(g, not_(stored.is_(IDLE)))
-        go = and_(g, stored.is_(IDLE))
-        self.set_status(uid, go, RUNNING)
-        result = self.execute(node.children[0], go)
-        completed = and_(go, result.in_((SUCCESS, FAILURE)))
-        self.set_mem(uid, "stored", completed, result)
-        self._reset_child(node, completed)
-        return self._returns([(done, Fin.const(SKIPPED) if then_skip else stored), (go, result)])
-
-    def _precondition(self, node: Node, g: z3.BoolRef) -> Fin:
-        uid = node.uid
-        program = self._parse_port_script(node, "if")
-        otherwise_text = self.literal_port(node, "else", "FAILURE") or "FAILURE"
-        otherwise = parse_status(otherwise_text)
-        if otherwise is None or otherwise == IDLE:
-            raise self._fail(f"'else' of {node.name} is not a status", node)
-        started = self.mem(uid, "started")
-        starting = and_(g, started.is_(False))
-        holds = self.script_condition(node, program, starting, "if")
-        self.set_mem(uid, "started", starting, Fin.of_bool(holds))
-        refused = and_(starting, not_(holds))
-        go = and_(g, not_(refused))
-        result = self.execute(node.children[0], go)
-        completed = and_(go, result.in_((SUCCESS, FAILURE)))
-        self._reset_child(node, completed)
-        self.set_mem(uid, "started", completed, False)
-        return self._returns([(refused, Fin.const(int(otherwise))), (go, result)])
-
-    def _parse_port_script(self, node: Node, port: str) -> Program:
+    def port_script(self, node: Node, port: str) -> Program:
         key = (node.uid, port)
         program = self.programs.get(key)
         if program is None:
             from carve.model.expr import parse_script
             text = self.literal_port(node, port, None)
             if text is None:
-                raise self._fail(f"the port '{port}' is missing", node)
+                raise self.fail(f"the port '{port}' is missing", node)
             program = parse_script(text, node.location)
             self.programs[key] = program
         return program
 
-    def _blackboard_check(self, node: Node, g: z3.BoolRef) -> Fin:
-        from carve.runtime.nodes.decorators import BlackboardCheckRunner
-        kind = node.id.removeprefix("BlackboardCheck")
-        mismatch_text = self.literal_port(node, "return_on_mismatch", "FAILURE")
-        mismatch = parse_status(str(mismatch_text))
-        mismatch_status = int(mismatch) if mismatch is not None else FAILURE
-        equal_cases = []
-        for a, ca in self.port_values(node, "value_A"):
-            for b, cb in self.port_values(node, "value_B"):
-                equal_cases.append((_check_equal(kind, a, b, node), and_(ca, cb)))
-        equal = Fin(equal_cases).is_(True)
-        del BlackboardCheckRunner
-        refused = and_(g, self.st(node.uid).is_(IDLE), not_(equal))
-        go = and_(g, not_(refused))
-        self.set_status(node.uid, go, RUNNING)
-        result = self.execute(node.children[0], go)
-        self._reset_child(node, and_(go, result.in_((SUCCESS, FAILURE))))
-        return self._returns([(refused, Fin.const(mismatch_status)), (go, result)])
-
-    def _subtree(self, node: Node, g: z3.BoolRef) -> Fin:
-        self.set_status(node.uid, and_(g, self.st(node.uid).is_(IDLE)), RUNNING)
-        result = self.execute(node.children[0], g)
-        self._reset_child(node, and_(g, result.in_((SUCCESS, FAILURE))))
-        return result
-
-    # --- timers -----------------------------------------------------------------------------
-
-    def _timeout(self, node: Node, g: z3.BoolRef) -> Fin:
-        uid = node.uid
-        msec = self.int_port(node, "msec")
-        starting = and_(g, self.mem(uid, "started").is_(False))
-        self.set_mem(uid, "started", starting, True)
-        self.set_mem(uid, "flag", starting, False)
-        self.set_status(uid, starting, RUNNING)
-        self.set_mem(uid, "armed", starting, msec > 0)
-        self.set_mem(uid, "rem", starting, self._ticks(msec))
-        halted = and_(g, self.mem(uid, "flag").is_(True))
-        self.set_mem(uid, "started", halted, False)
-        self.set_mem(uid, "armed", halted, False)
-        self.set_mem(uid, "rem", halted, 0)
-        go = and_(g, not_(halted))
-        result = self.execute(node.children[0], go)
-        completed = and_(go, result.in_((SUCCESS, FAILURE)))
-        self.set_mem(uid, "started", completed, False)
-        self.set_mem(uid, "armed", completed, False)
-        self.set_mem(uid, "rem", completed, 0)
-        self._reset_child(node, completed)
-        return self._returns([(halted, Fin.const(FAILURE)), (go, result)])
-
-    def _delay(self, node: Node, g: z3.BoolRef) -> Fin:
-        uid = node.uid
-        msec = max(self.int_port(node, "delay_msec"), 0)
-        starting = and_(g, self.mem(uid, "started").is_(False))
-        self.set_mem(uid, "started", starting, True)
-        self.set_mem(uid, "flag", starting, False)
-        self.set_status(uid, starting, RUNNING)
-        self.set_mem(uid, "armed", starting, True)
-        self.set_mem(uid, "rem", starting, self._ticks(msec))
-        waiting = and_(g, self.mem(uid, "flag").is_(False))
-        go = and_(g, not_(waiting))
-        result = self.execute(node.children[0], go)
-        completed = and_(go, result.in_((SUCCESS, FAILURE)))
-        for name in ("started", "flag", "armed"):
-            self.set_mem(uid, name, completed, False)
-        self.set_mem(uid, "rem", completed, 0)
-        self._reset_child(node, completed)
-        return self._returns([(waiting, Fin.const(RUNNING)), (go, result)])
-
-    def _sleep(self, node: Node, g: z3.BoolRef) -> Fin:
-        uid = node.uid
-        msec = self.int_port(node, "msec")
-        idle = and_(g, self.st(uid).is_(IDLE))
-        if msec <= 0:
-            immediate = idle
-        else:
-            immediate = FALSE
-            self.set_mem(uid, "armed", idle, True)
-            self.set_mem(uid, "rem", idle, self._ticks(msec))
-        waiting = and_(g, not_(idle))
-        armed = self.mem(uid, "armed").is_(True)
-        return self._returns([(immediate, Fin.const(SUCCESS)),
-                              (and_(idle, not_(immediate)), Fin.const(RUNNING)),
-                              (waiting, Fin.ite(armed, Fin.const(RUNNING), Fin.const(SUCCESS)))])
-
     def fire_timers(self, g: z3.BoolRef) -> None:
-        """Engine._fire_timers: every timer whose deadline has come fires (in uid order)."""
-        if is_false(g):
-            return
-        for node in self.timers:
-            uid = node.uid
-            due = and_(g, self.mem(uid, "armed").is_(True), self.mem(uid, "rem").is_(0))
-            if node.id == "Timeout":
-                due = and_(due, self.mem(uid, "started").is_(True))
-                child_running = and_(due, self.st(node.children[0].uid).is_(RUNNING))
-                self.set_mem(uid, "flag", child_running, True)
-                self._reset_child(node, child_running)
-                self.frame.wake = or_(self.frame.wake, child_running)
-                self.set_mem(uid, "armed", due, False)
-            elif node.id == "Delay":
-                due = and_(due, self.mem(uid, "started").is_(True), self.mem(uid, "flag").is_(False))
-                self.set_mem(uid, "flag", due, True)
-                self.set_mem(uid, "armed", due, False)
-                self.frame.wake = or_(self.frame.wake, due)
-            else:
-                self.set_mem(uid, "armed", due, False)
-                self.frame.wake = or_(self.frame.wake, due)
-            self.set_mem(uid, "rem", due, 0)
-
-    # --- leaves -----------------------------------------------------------------------------
-
-    def _script(self, node: Node, g: z3.BoolRef) -> Fin:
-        program = self._parse_port_script(node, "code")
-        if node.id == "ScriptCondition":
-            holds = self.script_condition(node, program, g, "code")
-            return Fin.ite(holds, Fin.const(SUCCESS), Fin.const(FAILURE))
-        self.run_script(node, program, g, "code")
-        return Fin.const(SUCCESS)
-
-    def _set_blackboard(self, node: Node, g: z3.BoolRef) -> Fin:
-        target = node.port("output_key")
-        assert target is not None
-        key = self.resolver.resolve(node.scope, target.key if target.key is not None else target.text.strip())
-        variable = self.variables.get(key)
-        if variable is None or not variable.blackboard:
-            raise self._fail(f"SetBlackboard writes '{key}', which is not a typed blackboard entry of the world", node)
-        value = node.port("value")
-        assert value is not None
-        if value.kind is PortKind.LITERAL:
-            if variable.domain.kind is Kind.ENUM and value.text in variable.domain.names:
-                new: SymVal = SEnum(variable.domain.names, z3.IntVal(variable.domain.names.index(value.text)))
-            else:
-                raise self._fail("SetBlackboard of a literal into a typed entry (BT.CPP stores the text)", node)
-        else:
-            assert value.key is not None
-            source = self.resolver.resolve(node.scope, "@" + value.key if value.kind is PortKind.ROOT_ENTRY
-                                           else value.key)
-            other = self.variables.get(source)
-            if other is None or not other.blackboard or other.domain != variable.domain:
-                raise self._fail("SetBlackboard between entries of different declared types", node)
-            new = self.frame.vals[source]
-        self.write_var(key, new, g)
-        return Fin.const(SUCCESS)
-
-    def _leaf(self, node: Node, g: z3.BoolRef) -> Fin:
-        """An external leaf: its answer is a choice among what its contract allows
-        (System._Oracle._options), its effects applied at once."""
-        uid = node.uid
-        contract = self.contracts.get(uid)
-        before = self.st(uid)
-        if contract is None:
-            values = [SUCCESS, FAILURE] if node.category is Category.CONDITION else [RUNNING, SUCCESS, FAILURE]
-            choice = self.new_input(f"leaf{uid}", 0, len(values) - 1, g)
-            result = choice.map(lambda i: values[int(i)])  # type: ignore[call-overload]
-        else:
-            where = f"the contract of {contract.leaf_id} for leaf {node.name} ({node.location})"
-            translator = self.contract_translator(where)
-            starting = and_(g, before.is_(IDLE))
-            if contract.requires is not None and not is_false(starting):
-                holds = translator.to_bool(translator.value(contract.requires, starting), starting, "'requires'")
-                self.frame.violations[uid] = or_(self.frame.violations[uid], and_(starting, not_(holds)))
-            if contract.kind is LeafKind.CONDITION and contract.returns is not None:
-                holds = translator.to_bool(translator.value(contract.returns, g), g, "'returns'")
-                result = Fin.ite(holds, Fin.const(SUCCESS), Fin.const(FAILURE))
-            elif contract.kind is LeafKind.CONDITION and not contract.outcomes:
-                choice = self.new_input(f"leaf{uid}", 0, 1, g)
-                result = choice.map(lambda i: SUCCESS if i == 0 else FAILURE)
-            else:
-                result = self._action(node, contract, g, before, translator)
-        self.events.append((self.pass_index, uid, g, result))
-        return result
-
-    def _action(self, node: Node, contract: Contract, g: z3.BoolRef, before: Fin, translator: Translator) -> Fin:
-        uid = node.uid
-        cap = self.run_caps[uid]
-        count = Fin.ite(before.is_(RUNNING), self.frame.runs[uid], Fin.const(0))
-        reached = count.in_([v for v in count.values() if int(v) >= contract.min_ticks])  # type: ignore[call-overload]
-        possible: list[z3.BoolRef] = []
-        for outcome in contract.outcomes:
-            guard = TRUE if outcome.when is None else translator.to_bool(translator.value(outcome.when, g), g,
-                                                                         "the 'when' of an outcome")
-            possible.append(and_(reached, guard))
-        can_run = FALSE
-        if contract.can_run:
-            can_run = TRUE if contract.max_ticks is None else count.in_(
-                [v for v in count.values() if int(v) < contract.max_ticks])  # type: ignore[call-overload]
-        m = len(contract.outcomes)
-        anything = or_(can_run, *possible)
-        # 0: RUNNING, 1..m: an outcome, m + 1: FAILURE because nothing is possible
-        choice = self.new_input(f"leaf{uid}", 0, m + 1, g)
-        allowed = [can_run] + possible + [not_(anything)]
-        self.constraints.append(or_(not_(g), *[and_(choice.is_(k), allowed[k]) for k in range(m + 2)]))
-        statuses = [RUNNING] + [SUCCESS if o.status == "SUCCESS" else FAILURE for o in contract.outcomes] + [FAILURE]
-        # (the answer's conditions include what allows it: an answer that is never possible,
-        # such as RUNNING of a synchronous skill, leaves no trace in the terms)
-        result = Fin([(statuses[k], and_(choice.is_(k), allowed[k])) for k in range(m + 2)])
-        for k, outcome in enumerate(contract.outcomes, start=1):
-            self.apply_assignments(outcome.effects, and_(g, choice.is_(k)),
-                                   f"an effect of {node.name} ({outcome.location})")
-        running = and_(choice.is_(0), can_run)
-        self.frame.runs[uid] = Fin.ite(g, Fin.ite(running, count.map(lambda c: min(int(c) + 1, cap)),  # type: ignore[call-overload]
-                                                  Fin.const(0)), self.frame.runs[uid])
-        return result
-
-    def _halt_leaf(self, node: Node, g: z3.BoolRef) -> None:
-        uid = node.uid
-        running = and_(g, self.st(uid).is_(RUNNING))
-        contract = self.contracts.get(uid)
-        if contract is not None and contract.halt_effects:
-            self.apply_assignments(contract.halt_effects, running, f"a halt effect of {node.name}")
-        if not is_false(running):
-            self.events.append((self.pass_index, uid, running, Fin.const(HALTED)))
-        self.set_status(uid, g, IDLE)
+        """Engine._fire_timers (:func:`carve.translate.nodes.timers.fire_timers`)."""
+        timers.fire_timers(self, g)
 
 
 def _parse_int(text: str, domain: Domain) -> int | None:
@@ -1419,18 +692,6 @@ def _parse_int(text: str, domain: Domain) -> int | None:
     except ValueError:
         return None
     return number if domain.min <= number <= domain.max else None
-
-
-def _check_equal(kind: str, a: object, b: object, node: Node) -> bool:
-    from carve.runtime.machine import TickError
-    try:
-        if kind == "Int":
-            return as_int(a, node, "value_A") == as_int(b, node, "value_B")  # type: ignore[arg-type]
-        if kind == "Double":
-            return float(str(a)) == float(str(b))
-    except (TickError, ValueError):
-        return False
-    return str(a) == str(b)
 
 
 @dataclass
@@ -1511,4 +772,4 @@ class WorldContext:
 
 
 
-__all__ = ["Unrolling", "Frame", "STATUS_VALUES", "InputSpec", "LeafOccurrence", "from_domain"]
+__all__ = ["Unrolling", "Frame", "STATUS_VALUES", "InputSpec", "LeafOccurrence", "from_domain", "Tick", "Halt"]
