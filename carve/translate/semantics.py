@@ -42,8 +42,6 @@ STATUS_VALUES = (IDLE, RUNNING, SUCCESS, FAILURE)
 DECORATORS = {"Inverter", "ForceSuccess", "ForceFailure", "Repeat", "RetryUntilSuccessful", "KeepRunningUntilFailure",
               "RunOnce", "Precondition", "BlackboardCheckInt", "BlackboardCheckDouble", "BlackboardCheckString",
               "SubTree", "Timeout", "Delay"}
-BUILTIN_LEAVES = {"AlwaysSuccess", "AlwaysFailure", "Script", "ScriptCondition", "SetBlackboard", "UnsetBlackboard",
-                  "Sleep"}
 CONTROLS = set(SEQUENCES) | set(REACTIVE) | {"Parallel", "ParallelAll", "IfThenElse", "WhileDoElse", "TryCatch"} | {
     f"Switch{n}" for n in range(2, 7)}
 
@@ -66,16 +64,6 @@ class InputSpec:
     lo: int
     hi: int
     const: z3.ArithRef
-
-
-@dataclass
-class LeafOccurrence:
-    """One call site of an external leaf in the unrolled tick."""
-
-    uid: int
-    pass_index: int
-    guard: z3.BoolRef
-    status: Fin
 
 
 class Frame:
@@ -772,4 +760,4 @@ class WorldContext:
 
 
 
-__all__ = ["Unrolling", "Frame", "STATUS_VALUES", "InputSpec", "LeafOccurrence", "from_domain", "Tick", "Halt"]
+__all__ = ["Unrolling", "Frame", "STATUS_VALUES", "InputSpec", "from_domain", "Tick", "Halt"]
