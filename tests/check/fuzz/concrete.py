@@ -213,8 +213,13 @@ class ConcreteSystem:
     # --- one tick -------------------------------------------------------------------------
 
     def tick(self, number: int, state: TreeState, world: dict[str, Value], counts: dict[int, int],
-             policy: Policy) -> tuple[TreeState, dict[str, Value], dict[int, int], TickRecord, tuple[int, ...]]:
-        """Root tick ``number`` from ``state``: the environment acts, then the tree is ticked."""
+             policy: Policy, detect_endless: bool = True
+             ) -> tuple[TreeState, dict[str, Value], dict[int, int], TickRecord, tuple[int, ...]]:
+        """Root tick ``number`` from ``state``: the environment acts, then the tree is ticked.
+
+        ``detect_endless``: raise :class:`EndlessTick` when a pass starts as an earlier one
+        did (the same answers again would repeat forever). Off for recorded answers, which
+        may differ the second time round."""
         world = dict(world)
         counts = dict(counts)
         policy.new_tick()
@@ -224,7 +229,7 @@ class ConcreteSystem:
                           state.wake_up, state.ticks)
         leaves = ContractLeaves(self.tree, self.bound, self.names, self.evaluator, policy, self.engine.machine,
                                 world, counts)
-        if self.mode is TickMode.ONCE:
+        if self.mode is TickMode.ONCE and detect_endless:
             self._pass_hook = self._repeat_detector(world, counts, leaves.records)
         try:
             after, result = self.engine.step(state, leaves, self.mode)

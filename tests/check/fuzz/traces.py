@@ -114,18 +114,18 @@ def runtime_rejects(system: ConcreteSystem, trace: Trace, prop: Property) -> str
     endless_at: int | None = None
     for step in trace.steps[1:]:
         policy.load(step.environment, step.leaves)
+        never_returns = bool(getattr(step, "never_returns", False))
         try:
-            state, world, counts, record, violations = system.tick(step.tick, state, world, counts, policy)
+            state, world, counts, record, violations = system.tick(step.tick, state, world, counts, policy,
+                                                                   detect_endless=never_returns)
         except EndlessTick:
-            if getattr(step, "never_returns", False):
-                endless_at = step.tick
-                break
-            return f"tick {step.tick}: the tick never returns on the runtime"
+            endless_at = step.tick  # only looked for in a tick the trace says never returns
+            break
         except NotAllowed as error:
             return f"tick {step.tick}: the contracts do not allow it: {error}"
         except (CarveError, NotEvaluable, OutOfDomain) as error:
             return f"tick {step.tick}: the runtime raised {type(error).__name__}: {str(error).splitlines()[0]}"
-        if getattr(step, "never_returns", False):
+        if never_returns:
             return f"tick {step.tick}: the trace says the tick never returns; on the runtime it returns"
         if policy.leaves or policy.environment:
             return f"tick {step.tick}: the tick ended with recorded choices left: {policy.leaves or policy.environment}"
