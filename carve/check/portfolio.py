@@ -41,7 +41,8 @@ from carve.check.kinduction import houdini, kinduction, local_induction
 from carve.check.liveness import lasso, liveness_to_safety, loop_start
 from carve.check.pdr import pdr
 from carve.check.replay import guided_replay
-from carve.check.solver import Answer, Deadline
+from carve.check.solver import Answer, Deadline, new_solver
+from carve.check.solver import check as check_sat
 from carve.check.system import System
 from carve.check.tick_bound import model_tick_cap, refusal
 from carve.check.verdict import ENGINES, CheckResult, Verdict
@@ -69,6 +70,9 @@ AUTO_PLAIN_SHARE = 0.2
 AUTO_LOCAL_SHARE = 0.2
 #: Houdini's share of what is left of a property's budget.
 HOUDINI_SHARE = 0.3
+#: The most a pass of the symbolic engines waits to learn whether a tick may never return [s]
+#: (within the property's time; unknown counts as "it may").
+DIVERGENCE_CHECK_S = 2.0
 #: Depth limits when an engine runs until its budget is spent.
 DEFAULT_MAX_DEPTH = 10_000
 
@@ -155,11 +159,12 @@ class _Check:
         ts = self._ts
         if is_false(ts.divergence_formula):
             return result
-        solver = z3.Solver()
-        solver.set("timeout", 2000)
+        left_s = self.deadline.remaining()
+        budget = Deadline(DIVERGENCE_CHECK_S if left_s is None else min(DIVERGENCE_CHECK_S, max(left_s, 0.0)))
+        solver = new_solver()
         cur, inputs = ts.current(), ts.input_consts()
         solver.add(ts.domain(cur), ts.input_domain(inputs), z3.Not(ts.fault(cur)), ts.divergence_formula)
-        if solver.check() == z3.unsat:
+        if check_sat(solver, deadline=budget).unsat:
             return result
         return self.result(Verdict.UNKNOWN, result.engine,
                            f"{result.reason}, but a tickOnce of this tree may never return (its wake-up passes can "

@@ -82,7 +82,7 @@ from carve.model.world import Assignment, Domain, Kind, Variable
 from carve.runtime.engine import Engine, TickResult
 from carve.runtime.machine import LeafContext, TickMode
 from carve.runtime.state import TreeState, Value
-from carve.runtime.status import IDLE, RUNNING, SUCCESS, Status
+from carve.runtime.status import IDLE, RUNNING, SKIPPED, SUCCESS, Status
 from carve.runtime.trace import EnvironmentChoice, LeafChoice
 
 __all__ = ["Choices", "ChoiceError", "Observation", "Observed", "StateView", "System", "SystemState", "EFFECT_FUNCTIONS",
@@ -533,13 +533,16 @@ class System:
         inner = root_runner.execute
 
         machine = self.engine.machine
-        self._pass_log: list[tuple[tuple[int, int], ...]] = []  # the leaf events of each pass so far
+        #: While a replay runs: the leaf events of each pass so far (what a tick that never
+        #: returns shows); None while exploring, which never shows them.
+        self._pass_log: list[tuple[tuple[int, int], ...]] | None = None
 
         def execute_root() -> int:
             if self._pass_hook is not None:
                 self._pass_hook()
             status = inner()
-            self._pass_log.append(tuple(machine.events))
+            if self._pass_log is not None:
+                self._pass_log.append(tuple(machine.events))
             return status
 
         root_runner.execute = execute_root
@@ -639,6 +642,7 @@ class System:
         try:
             outcome = self._run(state, replayer)
         except _PassesRepeat as repeat:  # with every choice taken: the tick never returns
+            assert self._pass_log is not None
             return self._diverged(state, repeat), TickResult(Status.RUNNING, tuple(self._pass_log),
                                                              self.engine.names, observed=True)
         replayer.finish()
@@ -771,7 +775,7 @@ class System:
         if self.mode is TickMode.ONCE:
             self._pass_hook = self._repeat_detector(world, oracle, decider)
         self._oracle = oracle
-        self._pass_log.clear()
+        self._pass_log = [] if isinstance(decider, _Replayer) else None
         try:
             new_tree, result = self.engine.step(tree_state, oracle, self.mode)
         except _PassesRepeat as repeat:
@@ -784,10 +788,13 @@ class System:
         # what the tick did
         last: dict[int, int] = {}
         succeeded: set[int] = set()
+        returned_skipped: set[int] = set()
         for uid, status in result.returned:
             last[uid] = status
             if status == SUCCESS:
                 succeeded.add(uid)
+            elif status == SKIPPED:
+                returned_skipped.add(uid)
         self.ever_ticked.update(last)
         statuses = new_tree.status
         conflicts: list[tuple[str, int, int]] = []
@@ -813,7 +820,8 @@ class System:
         tick = min(state.observation.tick + 1, self.tick_cap + 1)
         halted = frozenset(result.halted)
         kept = observed.nodes
-        ticked, skipped = result.ticked, result.skipped
+        ticked = result.ticked if result.decided else frozenset(last)
+        skipped = frozenset(returned_skipped)
         if kept is not None:
             last = {uid: status for uid, status in last.items() if uid in kept}
             halted, started, succeeded = halted & kept, started & kept, succeeded & kept

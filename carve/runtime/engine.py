@@ -173,17 +173,9 @@ class Engine:
 
     def halt_tree(self, state: TreeState, leaves: Leaves) -> tuple[TreeState, tuple[LeafEvent, ...]]:
         """BT.CPP's Tree::haltTree: halt the root, then every node, whatever its status."""
-        m = self._load(state, leaves)
-        try:
-            self.root.halt_node()
-            for runner in self.runners:
-                runner.halt_node()
-            m.status[self.root.uid] = 0
-        finally:
-            m.leaves = None
-        names = self.names
-        return self._save(state.ticks), tuple(LeafEvent(uid, names[uid], _OUTCOME[code])
-                                              for uid, code in self._take_events())
+        self._load(state, leaves)
+        events = self._halt_everything()
+        return self._save(state.ticks), events
 
     def shift_clock(self, state: TreeState, by_ms: int) -> TreeState:
         """``state`` on a clock set back by ``by_ms`` [ms]: the clock and every time in the
@@ -201,12 +193,17 @@ class Engine:
     def halt_after_error(self, leaves: Leaves) -> tuple[LeafEvent, ...]:
         """After :meth:`step` raised: halt the whole tree as the failed tick left it, so that
         no leaf it started (or had running) keeps running; that state is not kept."""
+        self.machine.leaves = leaves
+        return self._halt_everything()
+
+    def _halt_everything(self) -> tuple[LeafEvent, ...]:
+        """Halt the root, then every node, on the loaded machine; the leaf events."""
         m = self.machine
-        m.leaves = leaves
         try:
             self.root.halt_node()
             for runner in self.runners:
                 runner.halt_node()
+            m.status[self.root.uid] = 0
         finally:
             m.leaves = None
         names = self.names
