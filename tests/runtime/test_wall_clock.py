@@ -179,16 +179,16 @@ def test_the_period_monitor_blames_the_tick_that_overran_and_says_how_long_it_to
 # --- a leaf's wall-clock RUNNING bound ------------------------------------------------------------
 
 def _monitored(tmp_path: Path, body: str, script: str, took: Mapping[tuple[str, int], float],
-               effects: Mapping[tuple[str, str], Mapping[str, object]]) -> tuple[list[TraceStep], list[Violation],
-                                                                                 SlowLeaves]:
-    """A run of ``body`` against the seed contracts on fake wall time, every monitor on."""
+               effects: Mapping[tuple[str, str], Mapping[str, object]], contracts: str = CONTRACTS,
+               stall: tuple[float, float] | None = None) -> tuple[list[TraceStep], list[Violation], SlowLeaves]:
+    """A run of ``body`` against the seed contracts (or ``contracts``) on fake wall time, every monitor on."""
     xml = load_tree_string(f'<root BTCPP_format="4"><BehaviorTree ID="Main">{body}</BehaviorTree></root>',
                            "mission.xml")
-    (tmp_path / "mission.contracts.yaml").write_text(CONTRACTS)
+    (tmp_path / "mission.contracts.yaml").write_text(contracts)
     (tmp_path / "mission.yaml").write_text("contracts: [mission.contracts.yaml]\nproperties: []\n")
     with _directory(tmp_path):
         bound, props = load_for_tree("mission.yaml", xml)
-    fake = FakeTime()
+    fake = FakeTime(stall=stall)
     world = FakeWorld(SEED_WORLD)
     slow = SlowLeaves(ActingLeaves(script, world, effects), fake, took)  # type: ignore[arg-type]
     leaves = RecordingLeaves(slow, fake.monotonic)
@@ -226,6 +226,49 @@ def test_a_leaf_still_running_past_its_wall_clock_bound_is_caught_counting_from_
     contract = [e for e in events if e.monitor == "contract:find"]
     assert [(e.tick, e.detail) for e in contract] == [
         (3, "find is still RUNNING 0.340 s after its first tick; its contract allows 3 periods (0.300 s)")]
+
+
+def test_a_leaf_ticked_more_often_than_once_a_period_but_on_time_is_not_blamed_the_period_monitor_says_why(
+        tmp_path: Path) -> None:
+    # the condition takes 97 ms in tick 1, so the search starts 97 ms into it and its second
+    # tick comes 3 ms later (tick 2 is on time): its 4th RUNNING answer, one more than its
+    # contract's 3, comes 203 ms after its first tick, within the 300 ms it may run
+    body = ('<ReactiveSequence><CheckCondition name="found" target="bottle" flag="found" serverPort="/blackboard"/>'
+            '<FindObject name="find" target="bottle"/></ReactiveSequence>')
+    steps, events, slow = _monitored(tmp_path, body, "found: S *\nfind: R*4, S", {("found", 1): 0.097},
+                                     {("find", "S"): {"bottle_visible": True}})
+    assert [at for name, at in slow.at_ms if name == "find"] == [97.0, 100.0, 200.0, 300.0, 400.0]
+    assert [(e.monitor, e.tick, e.node) for e in events] == [("period", 4, "find")]
+    assert events[0].detail == ("find answered RUNNING 4 times in a row, more than the 3 its contract allows, within "
+                                "0.203 s of its first tick (3 periods are 0.300 s): the executor did not tick it once "
+                                "a period (the skill kept its contract in time), so this run left the model that "
+                                "proofs assume")
+    record = steps[-1].monitor("contract:find")
+    assert record is not None and record.state == "satisfied" and steps[-1].root == "SUCCESS"
+
+
+#: A skill that takes at least two ticks (and at most four).
+WARMING = """world: {warm: {type: bool, initial: false}}
+contracts:
+  Warm: {kind: action, running: {min_ticks: 2, max_ticks: 4}, outcomes: [{status: SUCCESS, effects: {warm: true}}]}
+"""
+
+
+def test_a_leaf_that_answers_in_fewer_ticks_because_periods_were_missed_is_not_blamed_one_that_is_quick_is(
+        tmp_path: Path) -> None:
+    # the sleep before tick 2 ends 260 ms late: the heater's second tick comes 400 ms after
+    # its first, so its one RUNNING answer spans more than the two periods it needs
+    _, events, slow = _monitored(tmp_path, '<Warm name="heat"/>', "heat: R, S", {}, {("heat", "S"): {"warm": True}},
+                                 contracts=WARMING, stall=(50.0, 0.26))
+    assert [at for name, at in slow.at_ms if name == "heat"] == [0.0, 400.0]
+    assert [(e.monitor, e.tick) for e in events] == [("period", 2), ("period", 2)]
+    assert events[0].detail.startswith("heat answered SUCCESS after 1 RUNNING answer, fewer than the 2 its contract "
+                                       "needs, 0.400 s after its first tick: the executor did not tick it")
+    # on time, the same answers are the skill's own
+    _, events, _ = _monitored(tmp_path, '<Warm name="heat"/>', "heat: R, S", {}, {("heat", "S"): {"warm": True}},
+                              contracts=WARMING)
+    assert [(e.monitor, e.tick, e.detail) for e in events] == [
+        ("contract:heat", 2, "heat answered SUCCESS after 1 RUNNING answer; its contract needs at least 2")]
 
 
 def test_a_stop_asked_while_the_clock_waits_ends_the_wait_and_no_further_tick_runs() -> None:

@@ -6,13 +6,19 @@ leaf in a tick, in the order of the tick (the semantics of :mod:`carve.model.con
 - **start** (ticked while IDLE): ``requires`` must hold in the world at the start of the
   tick, as the earlier leaves of the tick changed it;
 - **RUNNING**: allowed while the leaf may run (``running: true``) and has answered
-  RUNNING fewer than ``max_ticks`` times in this run; with the wall clock, also only
-  until ``max_ticks`` periods [ms] have passed since it started: from the moment its
+  RUNNING fewer than ``max_ticks`` times in this run; the monitor is ``pending`` while
+  the leaf runs. With the wall clock the skill's promise is one of time: RUNNING only
+  until ``max_ticks`` periods [ms] have passed since it started, from the moment its
   first tick was sent to the moment this one was (the leaf's own calls, not the root
   tick's start: a leaf ticked late in a slow tick is not blamed for the leaves before
-  it); the monitor is ``pending`` while the leaf runs;
+  it). More RUNNING answers than ``max_ticks`` within that time are the executor's
+  doing, not the skill's: the leaf's ticks came closer than a period (its first one
+  late in a slow tick, the next at once after it). The run then left the model the
+  proofs assume, and the ``period`` monitor says so;
 - **SUCCESS / FAILURE**: after at least ``min_ticks`` RUNNING answers, one of the
-  contract's outcomes with that status must have happened: its ``when`` guard held
+  contract's outcomes with that status must have happened (with the wall clock, fewer
+  RUNNING answers in as long as ``min_ticks`` ticks take at the least are the
+  executor's doing, reported by the ``period`` monitor): its ``when`` guard held
   before the tick (in the previous tick's world or at the start of this one, as the
   earlier leaves of the tick changed it) or after it, and each of its ``effects`` is
   observed after the tick (an ``any_of`` allows any of its values; an effect that a
@@ -41,7 +47,8 @@ from carve.model.ir import Tree
 from carve.model.world import Assignment
 from carve.runtime.monitoring.expressions import EvaluationError, Evaluator, World, same_value, show_values
 from carve.runtime.monitoring.facts import LeafCall, TickFacts
-from carve.runtime.monitoring.verdicts import PENDING, SATISFIED, Board
+from carve.runtime.clock import WallClock
+from carve.runtime.monitoring.verdicts import PENDING, PERIOD, SATISFIED, Board
 from carve.runtime.state import Value
 from carve.runtime.trace import LeafChoice
 
@@ -231,7 +238,7 @@ class _Call:
             self.report.choices.append(LeafChoice(uid, call.outcome))
             return []
         try:
-            index, picks = self._outcome(run.count)
+            index, picks = self._outcome(run)
         except EvaluationError as exc:
             self.undecided(exc)
             index, picks = None, ()
@@ -255,15 +262,30 @@ class _Call:
         contract = self.contract
         if not contract.can_run:
             self.violate("answered RUNNING; its contract says it never runs (running: false)")
-        elif contract.max_ticks is not None and run.count >= contract.max_ticks:
-            self.violate(f"answered RUNNING {run.count + 1} times in a row; its contract allows at most "
-                         f"{contract.max_ticks}")
-        elif self.m.wall_clock and contract.max_ticks is not None:
-            elapsed_s = self.call.at_s - run.start_s
-            bound_s = contract.max_ticks * self.m.period_ms / 1000
-            if elapsed_s >= bound_s:
-                self.violate(f"is still RUNNING {elapsed_s:.3f} s after its first tick; its contract allows "
-                             f"{contract.max_ticks} periods ({bound_s:.3f} s)")
+            return
+        if contract.max_ticks is None:
+            return
+        times = f"RUNNING {run.count + 1} times in a row"
+        if not self.m.wall_clock:
+            if run.count >= contract.max_ticks:
+                self.violate(f"answered {times}; its contract allows at most {contract.max_ticks}")
+            return
+        elapsed_s = self.call.at_s - run.start_s
+        bound_s = contract.max_ticks * self.m.period_ms / 1000
+        if elapsed_s >= bound_s:
+            self.violate(f"is still RUNNING {elapsed_s:.3f} s after its first tick; its contract allows "
+                         f"{contract.max_ticks} periods ({bound_s:.3f} s)")
+        elif run.count >= contract.max_ticks:
+            self.executor_timing(f"answered {times}, more than the {contract.max_ticks} its contract allows, "
+                                 f"within {elapsed_s:.3f} s of its first tick ({contract.max_ticks} periods are "
+                                 f"{bound_s:.3f} s)")
+
+    def executor_timing(self, what: str) -> None:
+        """The leaf kept its contract in time, but its ticks were not a period apart (``period`` monitor)."""
+        self.m.board.add(PERIOD)  # a run's monitors have it already; added for monitors used alone
+        self.m.board.violate(PERIOD, self.facts.tick, f"{self.node.name} {what}: the executor did not tick it once "
+                                                      f"a period (the skill kept its contract in time), so this "
+                                                      f"run left the model that proofs assume", self.call.uid)
 
     def _returns(self, contract: Contract) -> None:
         assert contract.returns is not None
@@ -275,11 +297,18 @@ class _Call:
             self.violate(f"answered {_STATUS[self.call.outcome]} while '{to_source(contract.returns)}' was "
                          f"{str(not answered).lower()}" + (f" ({shown})" if shown else ""))
 
-    def _outcome(self, count: int) -> tuple[int | None, tuple[Value, ...]]:
+    def _outcome(self, run: _Run) -> tuple[int | None, tuple[Value, ...]]:
         """The position of the outcome that happened (and its picks); a violation if none did."""
         contract, letter = self.contract, self.call.outcome
-        status = _STATUS[letter]
+        status, count = _STATUS[letter], run.count
         if count < contract.min_ticks:
+            elapsed_s = self.call.at_s - run.start_s
+            floor_s = contract.min_ticks * (1 - WallClock.TOLERANCE) * self.m.period_ms / 1000
+            if self.m.wall_clock and elapsed_s >= floor_s:
+                self.executor_timing(f"answered {status} after {count} RUNNING answer{'s' if count != 1 else ''}, "
+                                     f"fewer than the {contract.min_ticks} its contract needs, {elapsed_s:.3f} s "
+                                     f"after its first tick")
+                return None, ()
             self.violate(f"answered {status} after {count} RUNNING answer{'s' if count != 1 else ''}; its contract "
                          f"needs at least {contract.min_ticks}")
             return None, ()

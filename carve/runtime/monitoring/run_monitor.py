@@ -40,7 +40,7 @@ from carve.runtime.monitoring.expressions import Evaluator
 from carve.runtime.monitoring.facts import RecordingLeaves, Shadow, TickFacts, initial_facts, observed_facts
 from carve.runtime.monitoring.properties import PropertyMonitors, RunView, resource_conflicts
 from carve.runtime.monitoring.propagation import PropagationMonitors
-from carve.runtime.monitoring.verdicts import Board, Violation
+from carve.runtime.monitoring.verdicts import PERIOD, Board, Violation
 from carve.runtime.monitoring.world import ObservationError, WorldMonitor, WorldObserver
 from carve.runtime.state import TreeState, Value
 from carve.runtime.status import Status
@@ -48,7 +48,6 @@ from carve.runtime.trace import EnvironmentChoice, LeafChoice, TraceEvent, Trace
 from carve.skills.faults import SkillFault, TickTiming
 from carve.skills.leaves import HaltAfterFault
 
-PERIOD = "period"
 
 
 class SkillRecords(Protocol):

@@ -21,6 +21,8 @@ from carve.runtime.elide import PRINTED, TRACED, elide, printable
 from carve.runtime.trace import MonitorRecord
 
 SATISFIED, VIOLATED, PENDING = "satisfied", "violated", "pending"
+#: The monitor of the executor's timing: periods missed, ticks that came closer than a period.
+PERIOD = "period"
 
 
 @dataclass(frozen=True, slots=True)
