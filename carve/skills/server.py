@@ -15,7 +15,10 @@
   does not stop it: it logs, waits (0.05 s, doubling up to 1 s) and accepts again;
 - with a secret (:mod:`carve.skills.auth`: the process's by default), a connection
   serves nothing before the client proved it knows it; without one it may only listen
-  on a loopback address (a SecretError otherwise).
+  on a loopback address (a SecretError otherwise);
+- a request whose client closed its connection before the request was served (it gave
+  up waiting: the server was stopped, or slow) is dropped unserved: a stale tick must
+  not start the robot again after the client halted it on another connection.
 
 :class:`Connection` is the client side: a connection that does the handshake when the
 process has a secret.
@@ -25,6 +28,7 @@ from __future__ import annotations
 
 import errno
 import logging
+import select
 import socket
 import threading
 import time
@@ -185,6 +189,7 @@ class ThriftServer:
             connection.settimeout(self.idle_timeout_s)
             transport = _TRANSPORTS.get_transport(_TSocket(sock=connection))
             protocol = _PROTOCOLS.get_protocol(transport)
+            _serving.connection = connection
             while not self._closed.is_set():
                 self._processor.process(protocol, protocol)
         except TimeoutError:
@@ -238,6 +243,25 @@ def _close(connection: socket.socket) -> None:
         pass
 
 
+#: The connection the current thread serves (read by :func:`_guard`).
+_serving = threading.local()
+
+
+class ClientGone(TTransportException):
+    """The client closed its connection before its request was served: nobody reads the answer."""
+
+
+def _client_closed(connection: socket.socket | None) -> bool:
+    """Whether the peer of ``connection`` closed it (its end of stream is there to read)."""
+    if connection is None:
+        return False
+    try:
+        readable, _, _ = select.select([connection], [], [], 0)
+        return bool(readable) and connection.recv(1, socket.MSG_PEEK) == b""
+    except (OSError, ValueError):
+        return True
+
+
 class _Guarded:
     """The handler's methods of ``service``, answering every exception as a SkillError.
 
@@ -253,6 +277,9 @@ class _Guarded:
 
 def _guard(api: str, method: Callable[..., Any], name: str) -> Callable[..., Any]:
     def call(*args: Any) -> Any:
+        if _client_closed(getattr(_serving, "connection", None)):
+            logger.info("%s: dropped a %s request whose client had closed its connection", name, api)
+            raise ClientGone(TTransportException.END_OF_FILE, f"the client of {api} is gone")
         try:
             return method(*args)
         except SkillError:

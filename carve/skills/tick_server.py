@@ -15,8 +15,13 @@ sets the stop flag the routine checks, joins the worker for at most ``halt_timeo
 and is acknowledged with BT_HALTED.
 
 Hooks run in the server's request threads: hooks of *different* actions may run at the
-same time (state shared between actions needs a lock), hooks of one action never do
-(except an async routine that did not stop within ``halt_timeout_s``). A request-thread
+same time (state shared between actions needs a lock), hooks of one action never do,
+with two exceptions, both for the robot's sake: an async routine that did not stop
+within ``halt_timeout_s``, and a tick that has not answered within ``tick_wait_s``
+when a halt of its action comes (or for ``lease_s``: the client is gone). Such a halt
+does not wait behind the hung tick: ``on_halt`` runs beside it, and what the tick
+answers once it returns is dropped (the client gave up on it); when that answer is
+RUNNING (the tick started something after the halt), ``on_halt`` runs again. A request-thread
 hook holds its action's lock, so it must not call the server's ``request_*`` methods
 for that action. A hook that raises, or returns something that is not a
 :class:`Status`, makes the request answer a ``SkillError`` with the reason (the client
@@ -65,12 +70,15 @@ Params = Mapping[str, str]
 DEFAULT_LEASE_S = 2.0
 #: The most action states a server keeps besides the active ones.
 MAX_ACTIONS = 1024
+#: How long a halt waits for a tick of its action that has not answered, in [s].
+TICK_WAIT_S = 0.2
 
 
 class _ActionState:
     """What a server knows about one action. ``status`` is a ReturnStatus code."""
 
-    __slots__ = ("lock", "status", "worker", "stop", "result", "error", "renewed", "lapsed", "params", "failed_hook")
+    __slots__ = ("lock", "status", "worker", "stop", "result", "error", "renewed", "lapsed", "params", "failed_hook",
+                 "ticking_since", "overtaken", "halting")
 
     def __init__(self) -> None:
         self.lock = threading.Lock()
@@ -83,6 +91,9 @@ class _ActionState:
         self.lapsed = False  # the lease lapsed and the action was halted; the next tick says so
         self.params: Params = {}  # those of the last tick, for a halt that comes with none
         self.failed_hook = ""  # the hook whose exception put the action in ERROR
+        self.ticking_since: float | None = None  # monotonic() when the tick in progress began
+        self.overtaken = 0  # halts that did not wait for a hung tick (its answer is then dropped)
+        self.halting = threading.Lock()  # one such halt at a time
 
 
 class TickServer:
@@ -97,6 +108,9 @@ class TickServer:
     lease_s: float | None = None
     #: The most states of inactive actions kept (the least recently used are forgotten).
     max_actions: int = MAX_ACTIONS
+    #: [s] how long a halt or a status request waits for a tick of the same action to answer
+    #: before it goes ahead without it (less than the client's timeout, so the halt is answered).
+    tick_wait_s: float = TICK_WAIT_S
 
     def __init__(self, name: str | None = None) -> None:
         self.name = name or type(self).__name__
@@ -125,7 +139,7 @@ class TickServer:
 
     def request_tick(self, target: Any, params: dict[str, str] | None = None) -> int:
         action = Action.of(target)
-        with self._locked(action, create=True) as state:
+        with self._locked(action, create=True) as (state, _):
             assert state is not None
             if self._lease_lapsed(state):
                 self._lapse(state, action)
@@ -135,10 +149,36 @@ class TickServer:
                 raise SkillError(f"{self.name}: {_described(action)} was halted: its lease lapsed (no tick nor status "
                                  f"request for {self.lease_s} s); the next tick starts it again")
             state.params = params or {}
+            overtaken = state.overtaken
+            state.ticking_since = time.monotonic()
             try:
-                return TO_WIRE[self._tick(state, action, state.params)]
+                status = self._tick(state, action, state.params)
+            except SkillError:
+                if state.overtaken != overtaken:
+                    state.status = BT_HALTED
+                raise
             finally:
+                state.ticking_since = None
                 state.renewed = time.monotonic()
+            if state.overtaken != overtaken:
+                self._drop_late_answer(state, action, status)
+            return TO_WIRE[status]
+
+    def _drop_late_answer(self, state: _ActionState, action: Action, status: Status) -> None:
+        """A tick answered after a halt that did not wait for it (``state.lock`` held): its
+        answer is dropped; what it started after the halt is halted. Raises the SkillError that says so."""
+        again = ""
+        if self._active(state):
+            try:
+                self._halt(state, action, state.params)
+                again = "; what it started was halted again"
+            except SkillError as exc:
+                again = f"; what it started could not be halted again: {error_message(exc)}"
+        state.status = BT_HALTED
+        logger.warning("%s: a tick of %s answered %s after its action was halted: dropped%s", self.name,
+                       _described(action), status.name, again)
+        raise SkillError(f"{self.name}: this tick of {_described(action)} answered {status.name} after the action "
+                         f"was halted; the answer is dropped{again}")
 
     def request_tick_timed(self, target: Any, params: dict[str, str] | None = None) -> Any:
         """``request_tick`` with the server's clock [ns] when it began and answered."""
@@ -148,21 +188,26 @@ class TickServer:
 
     def request_halt(self, target: Any, params: dict[str, str] | None = None) -> int:
         action = Action.of(target)
-        with self._locked(action, create=False) as state:
+        with self._locked(action, create=False, wait_s=self.tick_wait_s) as (state, locked):
             if state is not None:
                 state.lapsed = False  # the client knows it is over
-                if self._active(state):
+                if not locked:
+                    self._overtake(state, action, params or state.params, "its halt came")
+                elif self._active(state):
                     self._halt(state, action, params or state.params)
                     state.status = BT_HALTED
         return BT_HALTED
 
     def request_status(self, target: Any) -> int:
         """The action's state: IDLE (never ticked, or forgotten), RUNNING, SUCCESS, FAILURE, HALTED or
-        ERROR. Renews the action's lease (or halts it first if it has lapsed)."""
+        ERROR. Renews the action's lease (or halts it first if it has lapsed). While a tick of the
+        action has not answered, the state its last answer left (after ``tick_wait_s``)."""
         action = Action.of(target)
-        with self._locked(action, create=False) as state:
+        with self._locked(action, create=False, wait_s=self.tick_wait_s) as (state, locked):
             if state is None:
                 return BT_IDLE
+            if not locked:
+                return state.status
             if self._lease_lapsed(state):
                 self._lapse(state, action)
             else:
@@ -201,17 +246,37 @@ class TickServer:
     # -- machinery ----------------------------------------------------------------------
 
     @contextlib.contextmanager
-    def _locked(self, action: Action, create: bool) -> Iterator[_ActionState | None]:
-        """The state of ``action`` with its lock held (None if it has none and not ``create``)."""
+    def _locked(self, action: Action, create: bool,
+                wait_s: float | None = None) -> Iterator[tuple[_ActionState | None, bool]]:
+        """The state of ``action`` (None if it has none and not ``create``) and whether its lock
+        is held: always, unless ``wait_s`` [s] passed and a tick in progress still holds it."""
         while True:
             state = self._state(action, create)
             if state is None:
-                yield None
+                yield None, False
                 return
-            with state.lock:
+            if not state.lock.acquire(timeout=-1 if wait_s is None else wait_s):
+                yield state, False
+                return
+            try:
                 if self._actions.get(action) is state:  # else it was forgotten meanwhile: look again
-                    yield state
+                    yield state, True
                     return
+            finally:
+                state.lock.release()
+
+    def _overtake(self, state: _ActionState, action: Action, params: Params, why: str) -> None:
+        """Halts ``action`` beside its tick that has not answered (``state.lock`` held by that tick)."""
+        with state.halting:
+            state.overtaken += 1
+            since = state.ticking_since
+            if since is None and not self._active(state):
+                return  # the tick answered meanwhile, and left nothing to halt
+            waited = f"{time.monotonic() - since:.2f} s" if since is not None else "long"
+            logger.warning("%s: a tick of %s had not answered for %s when %s: halting it without waiting",
+                           self.name, _described(action), waited, why)
+            self._halt(state, action, params)
+            state.status = BT_HALTED
 
     def _state(self, action: Action, create: bool) -> _ActionState | None:
         with self._actions_lock:
@@ -277,9 +342,11 @@ class TickServer:
         self._reaper.start()
 
     def _reap_lapsed(self) -> None:
-        """Halts every action whose lease lapsed (the reaper thread's round)."""
+        """Halts every action whose lease lapsed, or whose tick has not answered for ``lease_s``
+        (its client gave up long ago; the reaper thread's round)."""
         with self._actions_lock:
-            states = [(action, state) for action, state in self._actions.items() if self._lease_lapsed(state)]
+            states = [(action, state) for action, state in self._actions.items()
+                      if self._lease_lapsed(state) or self._hung(state)]
         for action, state in states:
             if state.lock.acquire(blocking=False):  # else a request holds it, and renews the lease
                 try:
@@ -287,6 +354,18 @@ class TickServer:
                         self._lapse(state, action)
                 finally:
                     state.lock.release()
+            elif self._hung(state) and not state.lapsed:
+                state.lapsed = True
+                try:
+                    self._overtake(state, action, state.params, f"its lease of {self.lease_s} s lapsed")
+                except SkillError as exc:
+                    logger.warning("%s: the halt of %s, whose tick hung, failed: %s", self.name, _described(action),
+                                   error_message(exc))
+
+    def _hung(self, state: _ActionState) -> bool:
+        """A tick of the action has been in progress for longer than the lease."""
+        since = state.ticking_since
+        return self.lease_s is not None and since is not None and time.monotonic() - since > self.lease_s
 
     def _active(self, state: _ActionState) -> bool:
         """Whether a halt has something to stop: a RUNNING action, or one whose tick raised

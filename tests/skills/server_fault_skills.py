@@ -56,3 +56,29 @@ def serve_go(ports: Queue[int], max_connections: int, idle_timeout_s: float, ope
                           max_connections=max_connections, idle_timeout_s=idle_timeout_s)
     ports.put(server.address.port)
     server.serve_forever()
+
+
+class Hanging(TickServer):
+    """Polled: the first tick of an action answers RUNNING; the next one hangs ``hang_s`` [s],
+    then answers RUNNING (it started the work again). Each tick and halt appends a line to
+    the file ``log`` (``tick TARGET``, ``halt TARGET``), when it begins."""
+
+    def __init__(self, log: str, hang_s: float = 1.0) -> None:
+        super().__init__()
+        self.log = log
+        self.hang_s = hang_s
+        self.ticks: dict[Action, int] = {}
+
+    def _write(self, line: str) -> None:
+        with open(self.log, "a", encoding="utf-8") as log:
+            log.write(line + "\n")
+
+    def on_tick(self, action: Action, params: Params) -> Status:
+        self._write(f"tick {action.target}")
+        self.ticks[action] = self.ticks.get(action, 0) + 1
+        if self.ticks[action] == 2:
+            time.sleep(self.hang_s)
+        return Status.RUNNING
+
+    def on_halt(self, action: Action, params: Params) -> None:
+        self._write(f"halt {action.target}")
