@@ -18,7 +18,8 @@
   on a loopback address (a SecretError otherwise);
 - a request whose client closed its connection before the request was served (it gave
   up waiting: the server was stopped, or slow) is dropped unserved: a stale tick must
-  not start the robot again after the client halted it on another connection.
+  not start the robot again after the client halted it on another connection. A request
+  that stops something is served all the same (:func:`stops`).
 
 :class:`Connection` is the client side: a connection that does the handshake when the
 process has a secret.
@@ -251,6 +252,12 @@ class ClientGone(TTransportException):
     """The client closed its connection before its request was served: nobody reads the answer."""
 
 
+def stops(api: str) -> bool:
+    """Whether the method ``api`` stops something (``request_halt``, ``request_terminate``, a
+    name ending in ``_stop``): served even when its client is gone, as stopping is always safe."""
+    return api in ("request_halt", "request_terminate") or api.endswith("_stop")
+
+
 def _client_closed(connection: socket.socket | None) -> bool:
     """Whether the peer of ``connection`` closed it (its end of stream is there to read)."""
     if connection is None:
@@ -276,8 +283,10 @@ class _Guarded:
 
 
 def _guard(api: str, method: Callable[..., Any], name: str) -> Callable[..., Any]:
+    stopping = stops(api)
+
     def call(*args: Any) -> Any:
-        if _client_closed(getattr(_serving, "connection", None)):
+        if not stopping and _client_closed(getattr(_serving, "connection", None)):
             logger.info("%s: dropped a %s request whose client had closed its connection", name, api)
             raise ClientGone(TTransportException.END_OF_FILE, f"the client of {api} is gone")
         try:

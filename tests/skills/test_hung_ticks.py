@@ -106,6 +106,24 @@ def test_a_tick_that_waited_in_a_stopped_servers_socket_while_its_client_gave_up
         assert _lines(log) == ["tick kitchen"]
 
 
+def test_a_halt_that_waited_in_a_stopped_servers_socket_while_its_client_gave_up_is_served_all_the_same(
+        tmp_path: Path) -> None:
+    serving, log = _serve_hanging(tmp_path)
+    with serving:
+        address = serving.addresses["/hanging"]
+        assert _call(address, "request_tick") == BT_RUNNING
+        process = serving.processes["/hanging"]
+        os.kill(process.pid or 0, signal.SIGSTOP)
+        try:
+            with pytest.raises(Exception):  # the halt waits in the socket; the client gives up and closes
+                _call(address, "request_halt", timeout_s=0.3)
+        finally:
+            os.kill(process.pid or 0, signal.SIGCONT)
+        _wait_for(lambda: len(_lines(log)) == 2, MARGIN_S)  # stopping is always safe: it is served
+        assert _lines(log) == ["tick kitchen", "halt kitchen"]
+        assert _call(address, "request_status") == BT_HALTED
+
+
 def test_a_late_answer_of_a_hung_tick_is_dropped_and_its_next_tick_is_served_again() -> None:
     from tests.skills.server_fault_skills import Hanging
     import threading
