@@ -448,12 +448,14 @@ def check_explicit(system: System, prop: Property, *, timeout_s: float = DEFAULT
 
 def check_all(system: System, props: Sequence[Property], *, timeout_s: float = DEFAULT_TIMEOUT_S,
               max_states: int = DEFAULT_MAX_STATES, give_up: bool = False,
-              tick_timeout_s: float | None = None) -> list[CheckResult]:
+              tick_timeout_s: float | None = None,
+              used: list[ExplicitGraph | None] | None = None) -> list[CheckResult]:
     """Decide every property, sharing one graph among the properties that need the same
     tick cap (those that do not mention ``tick`` share the smallest graph), whose states
     keep what any of them observes; ``timeout_s`` applies to each property. With
     ``give_up``, once a search on a graph reached a limit, the later properties on that
-    graph are UNKNOWN at once (for a portfolio that tries another engine next)."""
+    graph are UNKNOWN at once (for a portfolio that tries another engine next). ``used``
+    gets the graph of each property, in order (None: none), for a search to go on later."""
     observed = Observed.by(system.tree, props)
     graphs: dict[int, ExplicitGraph] = {}
     results = []
@@ -462,11 +464,15 @@ def check_all(system: System, props: Sequence[Property], *, timeout_s: float = D
             cap = max(system.tick_cap, model_tick_cap(system.tree, system.bound, [prop]))
         except UnboundedTick as unbounded:
             results.append(CheckResult(prop, Verdict.UNKNOWN, ENGINE, None, None, str(unbounded), 0.0, None))
+            if used is not None:
+                used.append(None)
             continue
         graph = graphs.get(cap)
         if graph is None:
             graph = graphs[cap] = ExplicitGraph(system.with_tick_cap(cap).with_observed(observed), max_states,
                                                 tick_timeout_s)
+        if used is not None:
+            used.append(graph)
         if give_up and graph.gave_up is not None:
             results.append(CheckResult(prop, Verdict.UNKNOWN, ENGINE, None, None, graph.gave_up, 0.0, graph.states))
             continue

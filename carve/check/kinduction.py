@@ -17,6 +17,7 @@ import z3  # type: ignore[import-untyped]
 
 from carve.check.bmc import End, Outcome, Unroller, classify, goal_of
 from carve.check.solver import Answer, Deadline, check, new_solver
+from carve.translate.terms import Substitution
 from carve.translate.ts import TransitionSystem
 
 
@@ -112,7 +113,7 @@ def houdini(ts: TransitionSystem, candidates: Sequence[z3.BoolRef], deadline: De
     step.add(ts.domain(cur), z3.Not(ts.fault(cur)), known, ts.trans_formula)
     # one flag per candidate for its value after the transition (a single substitution)
     flags = [z3.Bool(f"houdini!{i}") for i in range(len(kept))]
-    step.add(z3.substitute(z3.And(*[f == c for f, c in zip(flags, kept)]), *pairs))
+    step.add(Substitution(pairs)(z3.And(*[f == c for f, c in zip(flags, kept)])))
     alive = list(range(len(kept)))
     while alive:
         result = check(step, z3.And(*[kept[i] for i in alive]), z3.Not(z3.And(*[flags[i] for i in alive])),

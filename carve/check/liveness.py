@@ -27,7 +27,7 @@ import z3  # type: ignore[import-untyped]
 
 from carve.check.bmc import End, Outcome, Unroller
 from carve.check.solver import Answer, Deadline, check, new_solver
-from carve.translate.terms import and_, or_
+from carve.translate.terms import Substitution, and_, or_
 from carve.translate.ts import Liveness, TransitionSystem, Var
 
 
@@ -84,8 +84,10 @@ def liveness_to_safety(ts: TransitionSystem) -> TransitionSystem:
     cur = ts.current()
     base = [(cur[var.name], ts.next_terms[var.name]) for var in ts.state]
 
+    to_next = Substitution(base)
+
     def after(term: z3.BoolRef) -> z3.BoolRef:
-        return z3.substitute(term, *base)
+        return to_next(term)
 
     core = ts.core
     shadow = [Var("sh:" + var.name, var.kind, var.lo, var.hi, var.values) for var in core]
@@ -113,8 +115,8 @@ def liveness_to_safety(ts: TransitionSystem) -> TransitionSystem:
                   *[z3.Or(z3.Not(r.const()), g.const()) for r, g in zip(requested, granted)])
     # the structural candidates also hold of the saved copy
     core_names = {var.name for var in core}
-    renaming = [(cur[var.name], copy.const()) for var, copy in zip(core, shadow)]
-    shadowed = [z3.Or(z3.Not(s_saved), z3.substitute(c, *renaming)) for c in ts.candidates
+    renaming = Substitution([(cur[var.name], copy.const()) for var, copy in zip(core, shadow)])
+    shadowed = [z3.Or(z3.Not(s_saved), renaming(c)) for c in ts.candidates
                 if all(str(x) in core_names for x in _constants(c))]
     # transitions that cannot lead to a closed loop are cut: after the save while ¬ok, a
     # save where persist fails, and (monotone persist) any state where it already failed

@@ -30,6 +30,7 @@ import z3  # type: ignore[import-untyped]
 from carve.check.bmc import End, Outcome, Path, StateValues, decode_values
 from carve.check.kinduction import houdini
 from carve.check.solver import CHILD_GRACE_S, Answer, ChildFailed, Deadline, is_valid
+from carve.translate.terms import Substitution
 from carve.translate.ts import TransitionSystem
 
 
@@ -146,7 +147,7 @@ def check_invariant(ts: TransitionSystem, invariant: z3.ExprRef, deadline: Deadl
     goal = ts.target_formula if target else ts.bad_formula
     assert goal is not None
     j = z3.And(invariant, ts.domain(cur))
-    j_next = z3.substitute(j, *[(cur[v.name], nxt[v.name]) for v in ts.state])
+    j_next = Substitution([(cur[v.name], nxt[v.name]) for v in ts.state])(j)
     fault = z3.Or(ts.error_formula, ts.overflow_formula)
     del inp
     for name, formula in (("initiation", z3.Implies(ts.init_formula, j)),

@@ -1,6 +1,7 @@
 """``carve verify``: every property of a tree decided by the chosen engine.
 
-``auto`` runs the explicit engine first, on one graph shared by every property, within a
+``auto`` skips the explicit engine when the first tick alone has more runs than it could
+enumerate (:mod:`carve.check.tick_width`); otherwise it runs the explicit engine first, on one graph shared by every property, within a
 state limit and a time that is a share of every property's time together (the graph is
 built once for all of them), at most half of one property's time, so the first property
 keeps time for the symbolic engines when the graph cannot be built, and it gives up early
@@ -11,12 +12,14 @@ engine decides each property on its own.
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Sequence
 
-from carve.check.explicit import check_all
+from carve.check.explicit import ExplicitGraph, check_all, check_explicit
 from carve.check.portfolio import AUTO_EXPLICIT_SHARE, AUTO_EXPLICIT_STATES, ENGINES, check, renamed
 from carve.check.system import System
 from carve.check.tick_bound import refusal
+from carve.check.tick_width import first_tick_width
 from carve.check.verdict import CheckResult, Verdict
 from carve.errors import CarveError
 from carve.model.contracts import BoundModel
@@ -29,6 +32,13 @@ from carve.runtime.machine import TickMode
 MIN_SYMBOLIC_S = 1.0
 #: ``auto``: the explicit engine's time for all properties, at most this share of one property's.
 AUTO_EXPLICIT_MAX_SHARE = 0.5
+#: ``auto``: a graph the explicit engine searched this deep in time, with at most
+#: ``DEEP_WIDTH`` states per tick checked, is a chain to follow further; the symbolic
+#: engines then get ``DEEP_SYMBOLIC_SHARE`` of the time left first.
+DEEP_TICKS, DEEP_WIDTH, DEEP_SYMBOLIC_SHARE = 100, 4, 0.25
+#: ``auto``: a first tick with at least this many runs is not enumerated at all (about a
+#: minute of the explicit engine on a small tree; :mod:`carve.check.tick_width`).
+WIDE_TICK_RUNS = 2 ** 20
 #: ``auto``: the share of the explicit engine's time that one tick from one state may take
 #: to enumerate (past it the tick branches too much for the explicit engine).
 AUTO_TICK_SHARE = 0.1
@@ -48,12 +58,23 @@ def verify(tree: Tree, bound: BoundModel, props: Sequence[Property], *, engine: 
         return check_all(system, props, timeout_s=timeout_s)
     if engine != "auto":
         return [check(tree, bound, prop, engine, timeout_s, mode, period_ms=period_ms) for prop in props]
+    width = first_tick_width(tree, bound)
+    if width.runs >= WIDE_TICK_RUNS:  # no enumeration finishes: all the time to the symbolic engines
+        skipped = f"explicit engine not tried: {width.describe()}"
+        return [renamed(later, later.engine, f"{later.reason} ({skipped})") for later in
+                (check(tree, bound, prop, "auto", timeout_s, mode, period_ms=period_ms, explicit=False)
+                 for prop in props)]
     explicit_s = timeout_s * min(AUTO_EXPLICIT_MAX_SHARE, AUTO_EXPLICIT_SHARE * len(props))
+    graphs: list[ExplicitGraph | None] = []
     first = check_all(system, props, timeout_s=explicit_s, max_states=AUTO_EXPLICIT_STATES, give_up=True,
-                      tick_timeout_s=explicit_s * AUTO_TICK_SHARE)
+                      tick_timeout_s=explicit_s * AUTO_TICK_SHARE, used=graphs)
     results = []
-    for prop, result in zip(props, first):
+    for prop, result, graph in zip(props, first, graphs):
         left_s = timeout_s - result.seconds
+        if result.verdict is Verdict.UNKNOWN and graph is not None and _deep_chain(result) \
+                and left_s >= 2 * MIN_SYMBOLIC_S:
+            results.append(_on_along_the_chain(tree, bound, prop, result, graph, left_s, mode, period_ms))
+            continue
         if result.verdict is Verdict.UNKNOWN and refusal(tree, bound, prop) is not None:
             results.append(renamed(result, "auto"))  # `tick` cannot be saturated: no engine can decide it
         elif result.verdict is Verdict.UNKNOWN and left_s < MIN_SYMBOLIC_S:
@@ -66,3 +87,32 @@ def verify(tree: Tree, bound: BoundModel, props: Sequence[Property], *, engine: 
         else:
             results.append(renamed(result, "auto:explicit"))
     return results
+
+
+def _deep_chain(result: CheckResult) -> bool:
+    """The explicit search ran out of time deep in a graph of few states per tick: a long
+    chain (a counter climbing), where BMC cannot unroll as far and going on pays."""
+    return (result.bound is not None and result.bound >= DEEP_TICKS and result.states is not None
+            and result.states <= DEEP_WIDTH * result.bound and result.reason.startswith("timeout"))
+
+
+def _on_along_the_chain(tree: Tree, bound: BoundModel, prop: Property, first: CheckResult, graph: ExplicitGraph,
+                        left_s: float, mode: TickMode | None, period_ms: int) -> CheckResult:
+    """A deep chain: a share of the time to the symbolic engines (for a proof), then the
+    explicit search goes on along the chain with the rest of it (its graph is kept)."""
+    symbolic_s = max(MIN_SYMBOLIC_S, left_s * DEEP_SYMBOLIC_SHARE)
+    later = check(tree, bound, prop, "auto", symbolic_s, mode, period_ms=period_ms, explicit=False)
+    spent_s = first.seconds + later.seconds
+    if later.verdict is not Verdict.UNKNOWN and later.verdict is not Verdict.HOLDS_UP_TO:
+        return renamed(later, later.engine, f"{later.reason} (explicit engine: {first.reason})", seconds=spent_s)
+    graph.gave_up = None
+    resumed = check_explicit(graph.system, prop, timeout_s=max(left_s - later.seconds, 0.0),
+                             max_states=graph.max_states, graph=graph)
+    spent_s += resumed.seconds
+    if resumed.verdict is Verdict.UNKNOWN and (resumed.bound or 0) > (later.bound or 0):
+        resumed = dataclasses.replace(resumed, verdict=Verdict.HOLDS_UP_TO)  # every state that deep was explored
+    if resumed.verdict is not Verdict.UNKNOWN:
+        return renamed(resumed, "auto:explicit", f"{resumed.reason} (the graph is a deep chain: the explicit "
+                                                 f"engine went on after {later.engine}: {later.reason})",
+                       seconds=spent_s)
+    return renamed(later, later.engine, f"{later.reason} (explicit engine: {resumed.reason})", seconds=spent_s)

@@ -290,6 +290,7 @@ class Builder:
         assert isinstance(err_now, z3.BoolRef) and isinstance(ovf_now, z3.BoolRef)
         self.environment()
         status, overflow = self.step(passes)
+        root_uid = self.tree.root.uid
         # time advances by one period after the tick
         for node in u.timers:
             armed = u.mem(node.uid, "armed")
@@ -361,7 +362,6 @@ class Builder:
         for node in self.tree.nodes:
             self.observables[f"running[{node.uid}]"] = self.consts[f"st[{node.uid}]"] == RUNNING
             self.kinds[f"running[{node.uid}]"] = "bool"
-        root_uid = self.tree.root.uid
         if root_uid in self.observed_uids:
             self.observables["root"] = self.consts[f"obs.status[{root_uid}]"]
             self.kinds["root"] = "status"

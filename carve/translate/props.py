@@ -32,7 +32,7 @@ from carve.model.properties import Property, PropertyKind
 from carve.model.world import Domain, Kind
 from carve.runtime.status import FAILURE, RUNNING, SUCCESS, Status
 from carve.translate.exprs import SBool, SNum, SStr, SymVal, Translator, Unsupported, from_domain
-from carve.translate.terms import TRUE, Fin, and_, ite_int, not_, or_
+from carve.translate.terms import TRUE, Fin, Substitution, and_, ite_int, not_, or_
 from carve.translate.ts import Liveness, TransitionSystem, Var
 
 NODE_FUNCTIONS = ("status", "ticked", "halted", "running", "started", "skipped")
@@ -164,9 +164,11 @@ def encode_property(ts: TransitionSystem, tree: Tree, bound: BoundModel, prop: P
         translator = Translator(ctx, f"the {what} of property '{prop.name}'")
         return translator.to_bool(translator.value(expr, TRUE), TRUE, what)
 
+    to_next = Substitution(base)
+
     def after(term: z3.ExprRef) -> z3.ExprRef:
         """The term over the state reached by the transition."""
-        return z3.substitute(term, *base)
+        return to_next(term)
 
     def monitor(name: str, kind: str, lo: int, hi: int, initial: z3.ExprRef, update: z3.ExprRef) -> z3.ExprRef:
         """``update`` is over the monitor's own current value and the *new* state (canonical)."""

@@ -144,6 +144,7 @@ class Unrolling:
         self.parents: dict[int, Node] = {c.uid: n for n in tree.nodes for c in n.children}
         self.programs: dict[tuple[int, str], Program] = {}
         self._may_run: dict[int, bool] = {}
+        self._held_above: dict[int, bool] | None = None  # uid -> some ancestor may be RUNNING between ticks
         self.may_run(tree.root)
         self.layout = self._layout()
         self.timers = [n for n in tree.nodes if n.id in TIMERS and not n.external]
@@ -194,7 +195,9 @@ class Unrolling:
                 # a Sequence that cannot return RUNNING only keeps an index after a failure
                 # (SequenceWithMemory); otherwise it is always 0 between ticks
                 top = max(n - 1, 0) if self.may_run(node) or self.sequences[kind].keeps_index else 0
-                f = [("idx", "int", 0, top), ("skipped", "int", 0, n)]
+                # the count of SKIPPED children stays 0 when no child can be skipped
+                skips = n if any(self.may_skip(child) for child in node.children) else 0
+                f = [("idx", "int", 0, top), ("skipped", "int", 0, skips)]
             elif kind == "Parallel":
                 f = [(f"done{i}", "bool", 0, 1) for i in range(n)] + [("succ", "int", 0, n), ("fail", "int", 0, n)]
             elif kind == "ParallelAll":
@@ -324,9 +327,16 @@ class Unrolling:
         return bool(node.children) and not node.external and node.id != "Precondition" and self.tick_may_skip(node)
 
     def status_values(self, node: Node) -> tuple[int, ...]:
-        """The statuses a node can hold between ticks."""
+        """The statuses a node can hold between ticks.
+
+        A node that finishes within every tick keeps its SUCCESS or FAILURE only while an
+        ancestor waits RUNNING: an ancestor that finishes resets its children. With no
+        such ancestor it is IDLE between ticks, and its status is no state variable (the
+        translation tests check it against the System in every state they reach)."""
         if not self.may_be_running(node):
-            return (IDLE,) if node.uid == self.tree.root.uid else (IDLE, SUCCESS, FAILURE)
+            if node.uid == self.tree.root.uid or not self.held_above(node):
+                return (IDLE,)
+            return (IDLE, SUCCESS, FAILURE)
         if node.uid == self.tree.root.uid:
             return (IDLE, RUNNING)
         if node.external:
@@ -340,6 +350,19 @@ class Unrolling:
         if node.id in ("AlwaysSuccess", "AlwaysFailure", "Script", "ScriptCondition", "SetBlackboard"):
             return (IDLE, SUCCESS, FAILURE)
         return STATUS_VALUES
+
+    def held_above(self, node: Node) -> bool:
+        """Whether an ancestor of ``node`` may be RUNNING between ticks (keeping it as it finished)."""
+        if self._held_above is None:
+            held: dict[int, bool] = {}
+            stack = [(self.tree.root, False)]
+            while stack:
+                parent, above = stack.pop()
+                held[parent.uid] = above
+                below = above or self.may_be_running(parent)
+                stack.extend((child, below) for child in parent.children)
+            self._held_above = held
+        return self._held_above[node.uid]
 
     # --- frame access -----------------------------------------------------------------
 
@@ -595,7 +618,11 @@ class Unrolling:
         if is_false(g):
             return
         child = node.children[index]
-        self.halt_node(child, and_(g, self.st(child.uid).is_(RUNNING)))
+        # a parent resets a child after the child's tick returned: a child that can never
+        # stay RUNNING is not RUNNING then, and its halt would do nothing (statically
+        # known, so its subtree's halts are not built at all)
+        if self.may_be_running(child):
+            self.halt_node(child, and_(g, self.st(child.uid).is_(RUNNING)))
         self.set_status(child.uid, g, IDLE)
 
     def reset_children(self, node: Node, g: z3.BoolRef) -> None:

@@ -14,7 +14,7 @@ from typing import Callable, Mapping, Sequence
 
 import z3  # type: ignore[import-untyped]
 
-from carve.translate.terms import and_
+from carve.translate.terms import TRUE, Substitution, and_
 
 
 @dataclass(frozen=True, slots=True)
@@ -138,7 +138,7 @@ class TransitionSystem:
 
     def at(self, term: z3.ExprRef, v: Vars, i: Vars | None = None) -> z3.ExprRef:
         """A term over the canonical current state (and inputs) instantiated at ``v`` (``i``)."""
-        return z3.substitute(term, *self._pairs(v, i))
+        return Substitution(self._pairs(v, i))(term)
 
     def evaluate_all(self, terms: Sequence[z3.ExprRef], model: z3.ModelRef, v: Vars,
                      i: Vars | None = None) -> list[z3.ExprRef]:
@@ -151,7 +151,7 @@ class TransitionSystem:
         if i is not None:
             pairs += [(var.const(), model.eval(i[var.name], model_completion=True)) for var in self.inputs]
         pack = z3.Function("carve!pack", *[term.sort() for term in terms], z3.BoolSort())
-        packed = z3.simplify(z3.substitute(pack(*terms), *pairs))
+        packed = z3.simplify(Substitution(pairs)(pack(*terms)))
         values = []
         for k in range(len(terms)):
             value = packed.arg(k)
@@ -180,7 +180,7 @@ class TransitionSystem:
     def trans(self, v: Vars, i: Vars, v2: Vars) -> z3.BoolRef:
         """The transition from ``v`` to ``v2`` with the inputs ``i`` (one substitution)."""
         pairs = self._pairs(v, i) + [(var.const("'"), v2[var.name]) for var in self.state]
-        return z3.substitute(self.trans_formula, *pairs)
+        return Substitution(pairs)(self.trans_formula)
 
     def bad(self, v: Vars) -> z3.BoolRef:
         assert self.bad_formula is not None
@@ -261,33 +261,47 @@ class TransitionSystem:
             return self, {}, list(lemmas)
         pairs = [(names[name].const(), z3.BoolVal(value) if isinstance(value, bool) else z3.IntVal(value))
                  for name, value in fixed.items()]
-
-        def sub(term: z3.ExprRef) -> z3.ExprRef:
-            return z3.simplify(z3.substitute(term, *pairs))
-
-        def subb(term: z3.BoolRef) -> z3.BoolRef:
-            return sub(term)
-
+        # every term rewritten in one substitution and one simplification: the terms share
+        # most of their structure, which term by term would be walked again for each one
         live = self.liveness
+        next_keys = [key for key in self.next_terms if key not in fixed]
+        terms: list[z3.ExprRef] = [self.init_formula, self.input_constraint, self.error_formula,
+                                   self.overflow_formula, self.divergence_formula]
+        terms += [self.bad_formula if self.bad_formula is not None else TRUE,
+                  self.target_formula if self.target_formula is not None else TRUE]
+        terms += [self.next_terms[key] for key in next_keys]
+        terms += list(self.observables.values())
+        terms += [c for c, _ in self.error_messages]
+        terms += [part for e in self.events for part in (e.guard, e.code)]
+        terms += list(self.candidates) + list(rest)
         if live is not None:
-            live = Liveness(subb(live.persist), tuple((subb(r), subb(g), w) for r, g, w in live.fairness),
-                            live.monotone)
+            terms += [live.persist, *(part for r, g, _ in live.fairness for part in (r, g))]
+        done = iter(rewrite_all(terms, pairs))
+
+        def take(count: int) -> list[z3.ExprRef]:
+            return [next(done) for _ in range(count)]
+
+        init, input_constraint, error, overflow, divergence, bad, target = take(7)
+        next_terms = dict(zip(next_keys, take(len(next_keys))))
+        observables = dict(zip(self.observables, take(len(self.observables))))
+        error_messages = tuple(zip(take(len(self.error_messages)), (m for _, m in self.error_messages)))
+        events = tuple(Event(e.pass_index, e.uid, *take(2)) for e in self.events)
+        candidates = tuple(take(len(self.candidates)))
+        left = take(len(rest))
+        if live is not None:
+            persist = next(done)
+            live = Liveness(persist, tuple((*take(2), w) for _, _, w in live.fairness), live.monotone)
         # the initial condition must allow the fixed values (true of an invariant)
-        init = subb(self.init_formula)
         return (TransitionSystem(
             state=tuple(var for var in self.state if var.name not in fixed), inputs=self.inputs, init_formula=init,
-            next_terms={k: sub(v) for k, v in self.next_terms.items() if k not in fixed},
-            input_constraint=subb(self.input_constraint),
-            observables={k: sub(v) for k, v in self.observables.items()},
+            next_terms=next_terms, input_constraint=input_constraint, observables=observables,
             observable_kinds=self.observable_kinds,
-            bad_formula=subb(self.bad_formula) if self.bad_formula is not None else None,
-            target_formula=subb(self.target_formula) if self.target_formula is not None else None,
-            liveness=live, error_formula=subb(self.error_formula), overflow_formula=subb(self.overflow_formula),
-            divergence_formula=subb(self.divergence_formula),
-            error_messages=tuple((subb(c), m) for c, m in self.error_messages),
-            events=tuple(Event(e.pass_index, e.uid, subb(e.guard), sub(e.code)) for e in self.events),
-            passes=self.passes, mode=self.mode, notes=self.notes + (f"{len(fixed)} variables fixed",),
-            stats=self.stats, candidates=tuple(subb(c) for c in self.candidates)), fixed, [subb(c) for c in rest])
+            bad_formula=bad if self.bad_formula is not None else None,
+            target_formula=target if self.target_formula is not None else None,
+            liveness=live, error_formula=error, overflow_formula=overflow, divergence_formula=divergence,
+            error_messages=error_messages, events=events, passes=self.passes, mode=self.mode,
+            notes=self.notes + (f"{len(fixed)} variables fixed",), stats=self.stats, candidates=candidates),
+            fixed, left)
 
     def localized(self, keep: frozenset[str]) -> TransitionSystem:
         """An over-approximation that keeps only the state variables ``keep``: every other
@@ -337,8 +351,18 @@ class TransitionSystem:
         return tuple(var for var in self.state if not var.name.startswith("obs."))
 
 
+def rewrite_all(terms: Sequence[z3.ExprRef], pairs: Sequence[tuple[z3.ExprRef, z3.ExprRef]]) -> list[z3.ExprRef]:
+    """Each term with ``pairs`` substituted and simplified, all of them in one pass."""
+    if not terms:
+        return []
+    pack = z3.Function("carve!pack", *[term.sort() for term in terms], z3.BoolSort())
+    packed = z3.simplify(Substitution(pairs)(pack(*terms)))
+    return [packed.arg(k) for k in range(len(terms))]
+
+
 def instantiate_many(terms: Sequence[z3.ExprRef], pairs: Sequence[tuple[z3.ExprRef, z3.ExprRef]]) -> list[z3.ExprRef]:
-    return [z3.substitute(t, *pairs) for t in terms]
+    substitution = Substitution(pairs)
+    return [substitution(t) for t in terms]
 
 
 def _fixes(lemma: z3.BoolRef, names: Mapping[str, Var]) -> tuple[str, bool | int] | None:

@@ -108,6 +108,11 @@ def encode(ts: TransitionSystem, system: System, state: SystemState) -> Values:
         out["tick"] = obs.tick
     missing = names - set(out)
     assert not missing, f"no encoding for {sorted(missing)}"
+    # a status or a Sequence's counter the translation keeps as a constant (no state
+    # variable) must have that constant's value in every state the System reaches
+    for name, value in out.items():
+        if name not in names and (name.startswith("st[") or name.endswith((".idx", ".skipped"))):
+            assert value == 0, f"the TS has no variable {name}, so it must be 0 (IDLE), but the System has {value}"
     return {name: value for name, value in out.items() if name in names}
 
 
