@@ -117,7 +117,7 @@ def _verify(args: argparse.Namespace) -> int:
         raise CarveError(f"unknown property '{sorted(unknown)[0]}'", found=sorted(unknown)[0],
                          choices=[p.name for p in props.properties])
     results = verify(tree, bound, selected, engine=args.engine, timeout_s=args.timeout, mode=mode,
-                     period_ms=args.period_ms)
+                     period_ms=args.period_ms, jobs=args.jobs)
     warnings = lint(tree, bound, System(tree, bound, mode, args.period_ms))
     for warning in warnings:
         print(warning, file=sys.stderr)
@@ -232,6 +232,17 @@ def _tick_count(text: str) -> int:
     return value
 
 
+def _positive_count(text: str) -> int:
+    """A count of at least 1 (argparse reports the error and exits with 2)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number of at least 1, found '{text}'")
+    return value
+
+
 def _positive_ms(text: str) -> int:
     """A period in [ms]: a positive integer (argparse reports the error and exits with 2)."""
     try:
@@ -268,6 +279,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="auto (explicit states, then BMC, PDR and k-induction), explicit, bmc (bounded: "
                              "shortest counterexamples), kind (k-induction), pdr (Z3 Spacer) (default: auto)")
     verify.add_argument("--timeout", type=float, default=30.0, help="time limit per property in [s] (default 30)")
+    verify.add_argument("--jobs", type=_positive_count, default=1,
+                        help="processes that decide properties with the symbolic engines at once (default 1; "
+                             "the number of CPUs is a good choice for many properties)")
     verify.add_argument("--mode", choices=("once", "exactly", "root"),
                         help="how the root is ticked: once (tickOnce) or exactly (tickExactlyOnce) under BT.CPP "
                              "4.10, root (tickRoot) under 3.8; default: once, or root for 3.8")

@@ -12,7 +12,9 @@ engine decides each property on its own.
 
 from __future__ import annotations
 
+import concurrent.futures
 import dataclasses
+import multiprocessing
 from typing import Sequence
 
 from carve.check.explicit import ExplicitGraph, check_all, check_explicit
@@ -45,9 +47,14 @@ AUTO_TICK_SHARE = 0.1
 
 
 def verify(tree: Tree, bound: BoundModel, props: Sequence[Property], *, engine: str = "auto",
-           timeout_s: float = 30.0, mode: TickMode | None = None, period_ms: int = 100) -> list[CheckResult]:
+           timeout_s: float = 30.0, mode: TickMode | None = None, period_ms: int = 100,
+           jobs: int = 1) -> list[CheckResult]:
     """One result per property, in order; ``timeout_s`` [s] applies to each property;
-    ``period_ms`` [ms] is the simulated time between root ticks, what timers count."""
+    ``period_ms`` [ms] is the simulated time between root ticks, what timers count.
+    ``jobs``: how many processes decide properties with the symbolic engines at once
+    (the explicit engine's shared graph stays in this process)."""
+    if jobs < 1:
+        raise CarveError("the number of jobs must be at least 1", expected="--jobs N with N >= 1", found=str(jobs))
     if engine not in ENGINES:
         raise CarveError(f"unknown engine '{engine}'", found=engine, choices=ENGINES)
     if period_ms <= 0:
@@ -57,36 +64,60 @@ def verify(tree: Tree, bound: BoundModel, props: Sequence[Property], *, engine: 
     if engine == "explicit":
         return check_all(system, props, timeout_s=timeout_s)
     if engine != "auto":
-        return [check(tree, bound, prop, engine, timeout_s, mode, period_ms=period_ms) for prop in props]
+        return _checks(tree, bound, [(prop, engine, timeout_s, True) for prop in props], mode, period_ms, jobs)
     width = first_tick_width(tree, bound)
     if width.runs >= WIDE_TICK_RUNS:  # no enumeration finishes: all the time to the symbolic engines
         skipped = f"explicit engine not tried: {width.describe()}"
         return [renamed(later, later.engine, f"{later.reason} ({skipped})") for later in
-                (check(tree, bound, prop, "auto", timeout_s, mode, period_ms=period_ms, explicit=False)
-                 for prop in props)]
+                _checks(tree, bound, [(prop, "auto", timeout_s, False) for prop in props], mode, period_ms, jobs)]
     explicit_s = timeout_s * min(AUTO_EXPLICIT_MAX_SHARE, AUTO_EXPLICIT_SHARE * len(props))
     graphs: list[ExplicitGraph | None] = []
     first = check_all(system, props, timeout_s=explicit_s, max_states=AUTO_EXPLICIT_STATES, give_up=True,
                       tick_timeout_s=explicit_s * AUTO_TICK_SHARE, used=graphs)
-    results = []
+    results: list[CheckResult | None] = []
+    symbolic: list[tuple[int, float]] = []  # (position, time left) of the properties for the symbolic engines
     for prop, result, graph in zip(props, first, graphs):
         left_s = timeout_s - result.seconds
         if result.verdict is Verdict.UNKNOWN and graph is not None and _deep_chain(result) \
                 and left_s >= 2 * MIN_SYMBOLIC_S:
             results.append(_on_along_the_chain(tree, bound, prop, result, graph, left_s, mode, period_ms))
-            continue
-        if result.verdict is Verdict.UNKNOWN and refusal(tree, bound, prop) is not None:
+        elif result.verdict is Verdict.UNKNOWN and refusal(tree, bound, prop) is not None:
             results.append(renamed(result, "auto"))  # `tick` cannot be saturated: no engine can decide it
         elif result.verdict is Verdict.UNKNOWN and left_s < MIN_SYMBOLIC_S:
             results.append(renamed(result, "auto:explicit", f"{result.reason}; no time was left for the symbolic "
                                                             "engines"))
         elif result.verdict is Verdict.UNKNOWN:
-            later = check(tree, bound, prop, "auto", left_s, mode, period_ms=period_ms, explicit=False)
-            results.append(renamed(later, later.engine, f"{later.reason} (explicit engine: {result.reason})",
-                                   seconds=later.seconds + result.seconds))
+            symbolic.append((len(results), left_s))
+            results.append(None)
         else:
             results.append(renamed(result, "auto:explicit"))
-    return results
+    later_results = _checks(tree, bound, [(props[k], "auto", left_s, False) for k, left_s in symbolic], mode,
+                            period_ms, jobs)
+    for (k, _), later in zip(symbolic, later_results):
+        results[k] = renamed(later, later.engine, f"{later.reason} (explicit engine: {first[k].reason})",
+                             seconds=later.seconds + first[k].seconds)
+    return [result for result in results if result is not None]
+
+
+#: One property for :func:`carve.check.portfolio.check`: the property, the engine, its
+#: time [s], and whether the portfolio may try the explicit engine itself.
+Job = tuple[Property, str, float, bool]
+
+
+def _checks(tree: Tree, bound: BoundModel, work: Sequence[Job], mode: TickMode | None, period_ms: int,
+            jobs: int) -> list[CheckResult]:
+    """``check`` of each job, in order, on up to ``jobs`` processes."""
+    if jobs == 1 or len(work) < 2:
+        return [_check_one((tree, bound, job, mode, period_ms)) for job in work]
+    # spawned workers: z3 and the solver threads of this process are not forked
+    context = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(min(jobs, len(work)), mp_context=context) as pool:
+        return list(pool.map(_check_one, [(tree, bound, job, mode, period_ms) for job in work]))
+
+
+def _check_one(args: tuple[Tree, BoundModel, Job, TickMode | None, int]) -> CheckResult:
+    tree, bound, (prop, engine, timeout_s, explicit), mode, period_ms = args
+    return check(tree, bound, prop, engine, timeout_s, mode, period_ms=period_ms, explicit=explicit)
 
 
 def _deep_chain(result: CheckResult) -> bool:
