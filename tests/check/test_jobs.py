@@ -28,7 +28,8 @@ def test_properties_decided_on_two_processes_get_the_verdicts_one_process_gives_
     pooled = verify(checklist, bound, props, timeout_s=60, jobs=2)
     assert [(r.property.name, r.verdict) for r in pooled] == [(r.property.name, r.verdict) for r in alone] == [
         ("p0", Verdict.PROVED), ("p1", Verdict.VIOLATED), ("p2", Verdict.PROVED), ("p3", Verdict.PROVED)]
-    assert pooled[1].trace is not None and len(pooled[1].trace.steps) == len(alone[1].trace.steps)
+    assert pooled[1].trace is not None and alone[1].trace is not None
+    assert len(pooled[1].trace.steps) == len(alone[1].trace.steps)
 
 
 def test_a_number_of_jobs_below_one_is_bad_input(capsys: pytest.CaptureFixture[str]) -> None:
