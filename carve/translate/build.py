@@ -24,6 +24,7 @@ wake-up passes), then time advances by one period.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Iterable
 
@@ -102,11 +103,11 @@ def _loop_estimate(tree: Tree) -> int:
 
 
 class Builder:
-    def __init__(self, tree: Tree, bound: BoundModel, prop: Property | None, options: Options,
-                 observed: frozenset[int] | None) -> None:
+    """The transition system of one tree under its contracts, without a property."""
+
+    def __init__(self, tree: Tree, bound: BoundModel, options: Options, observed: frozenset[int] | None) -> None:
         self.tree = tree
         self.bound = bound
-        self.prop = prop
         self.options = options
         self.mode = TickMode.for_semantics(tree.semantics, options.mode)
         self.passes = options.passes if options.passes is not None else min(pass_estimate(tree, self.mode),
@@ -384,9 +385,8 @@ class Builder:
     def _finish(self, input_constraint: z3.BoolRef, divergence: z3.BoolRef, events: tuple[Event, ...], passes: int,
                 stats: dict[str, int]) -> TransitionSystem:
         from carve.translate.lemmas import candidates
-        from carve.translate.props import encode_property
         inputs = tuple(Var(spec.name, "int", spec.lo, spec.hi) for spec in self.u.inputs)
-        ts = TransitionSystem(
+        return TransitionSystem(
             state=tuple(self.state), inputs=inputs, init_formula=and_(*self.init_parts), next_terms=dict(self.next),
             input_constraint=input_constraint, divergence_formula=divergence, observables=dict(self.observables),
             observable_kinds=dict(self.kinds),
@@ -394,9 +394,6 @@ class Builder:
             error_messages=tuple(self.u.errors), events=events, passes=passes, mode=self.mode.value, stats=stats,
             candidates=tuple(candidates(self.tree, self.consts,
                                         {n.uid: self.u.status_values(n) for n in self.tree.nodes})))
-        if self.prop is None:
-            return ts
-        return encode_property(ts, self.tree, self.bound, self.prop)
 
 
 def translate(tree: Tree, bound: BoundModel, prop: Property | None = None, *, mode: TickMode | None = None,
@@ -415,5 +412,42 @@ def translate(tree: Tree, bound: BoundModel, prop: Property | None = None, *, mo
         observed = frozenset({tree.root.uid}) | frozenset(observe) | (
             observed_nodes(tree, prop) if prop is not None else frozenset())
     options = Options(mode=mode, period_ms=period_ms, passes=passes, max_passes=max_passes, observe_all=observe_all)
-    return Builder(tree, bound, prop, options, observed).build()
+    base = _tree_systems.get(tree, bound, options, observed)
+    if base is None:
+        base = Builder(tree, bound, options, observed).build()
+        _tree_systems.put(tree, bound, options, observed, base)
+    if prop is None:
+        return base
+    from carve.translate.props import encode_property
+    return encode_property(base, tree, bound, prop)
+
+
+class _TreeSystems:
+    """The last few trees' transition systems without a property, by what they observe:
+    the properties of one ``carve verify`` that observe the same nodes (world invariants
+    observe only the root) share one translation (``encode_property`` copies it)."""
+
+    KEPT = 8
+
+    def __init__(self) -> None:
+        self._systems: OrderedDict[tuple[int, int, Options, frozenset[int] | None],
+                                   tuple[Tree, BoundModel, TransitionSystem]] = OrderedDict()
+
+    def get(self, tree: Tree, bound: BoundModel, options: Options,
+            observed: frozenset[int] | None) -> TransitionSystem | None:
+        key = (id(tree), id(bound), options, observed)
+        entry = self._systems.get(key)
+        if entry is None or entry[0] is not tree or entry[1] is not bound:  # an id reused by another object
+            return None
+        self._systems.move_to_end(key)
+        return entry[2]
+
+    def put(self, tree: Tree, bound: BoundModel, options: Options, observed: frozenset[int] | None,
+            ts: TransitionSystem) -> None:
+        self._systems[(id(tree), id(bound), options, observed)] = (tree, bound, ts)
+        while len(self._systems) > self.KEPT:
+            self._systems.popitem(last=False)
+
+
+_tree_systems = _TreeSystems()
 

@@ -17,7 +17,7 @@ from carve.model.ir import Node, Tree
 from carve.runtime.status import FAILURE, IDLE, RUNNING, SUCCESS
 from carve.translate import budget
 from carve.translate.nodes.sequences import REACTIVE, SEQUENCES
-from carve.translate.terms import and_, not_, or_
+from carve.translate.terms import and_, is_true, not_, or_
 
 SINGLE_RUNNING = set(SEQUENCES) | set(REACTIVE) | {"IfThenElse", "WhileDoElse", "TryCatch"} | {
     f"Switch{n}" for n in range(2, 7)}
@@ -148,6 +148,8 @@ def candidates(tree: Tree, consts: Mapping[str, z3.ExprRef],
             out.append(idle(node))
     kept: list[z3.BoolRef] = []
     for c in out:
+        if is_true(c):  # folded already (a constant status): no simplification needed
+            continue
         c = z3.simplify(c)
         if not z3.is_true(c):
             kept.append(c)
