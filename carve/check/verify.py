@@ -1,7 +1,9 @@
 """``carve verify``: every property of a tree decided by the chosen engine.
 
-``auto`` skips the explicit engine when the first tick alone has more runs than it could
-enumerate (:mod:`carve.check.tick_width`); otherwise it runs the explicit engine first, on one graph shared by every property, within a
+``auto`` first tries effect induction on each invariant over world variables (a proof
+that does not look at the tree). It skips the explicit engine when the first tick alone
+has more runs than it could enumerate (:mod:`carve.check.tick_width`); otherwise it runs
+the explicit engine first, on one graph shared by every property, within a
 state limit and a time that is a share of every property's time together (the graph is
 built once for all of them), at most half of one property's time, so the first property
 keeps time for the symbolic engines when the graph cannot be built, and it gives up early
@@ -15,10 +17,13 @@ from __future__ import annotations
 import concurrent.futures
 import dataclasses
 import multiprocessing
+import time
 from typing import Sequence
 
+from carve.check import effects
 from carve.check.explicit import ExplicitGraph, check_all, check_explicit
 from carve.check.portfolio import AUTO_EXPLICIT_SHARE, AUTO_EXPLICIT_STATES, ENGINES, check, renamed
+from carve.check.solver import Deadline
 from carve.check.system import System
 from carve.check.tick_bound import refusal
 from carve.check.tick_width import first_tick_width
@@ -34,6 +39,8 @@ from carve.runtime.machine import TickMode
 MIN_SYMBOLIC_S = 1.0
 #: ``auto``: the explicit engine's time for all properties, at most this share of one property's.
 AUTO_EXPLICIT_MAX_SHARE = 0.5
+#: ``auto``: the most time [s] effect induction gets before any other engine.
+EFFECTS_FIRST_S = 2.0
 #: ``auto``: a graph the explicit engine searched this deep in time, with at most
 #: ``DEEP_WIDTH`` states per tick checked, is a chain to follow further; the symbolic
 #: engines then get ``DEEP_SYMBOLIC_SHARE`` of the time left first.
@@ -65,6 +72,26 @@ def verify(tree: Tree, bound: BoundModel, props: Sequence[Property], *, engine: 
         return check_all(system, props, timeout_s=timeout_s)
     if engine != "auto":
         return _checks(tree, bound, [(prop, engine, timeout_s, True) for prop in props], mode, period_ms, jobs)
+    proofs = [_by_effects(bound, prop, timeout_s) for prop in props]
+    rest = [prop for prop, proof in zip(props, proofs) if proof is None]
+    decided = iter(_auto(tree, bound, system, rest, timeout_s, mode, period_ms, jobs) if rest else [])
+    return [proof if proof is not None else next(decided) for proof in proofs]
+
+
+def _by_effects(bound: BoundModel, prop: Property, timeout_s: float) -> CheckResult | None:
+    """``auto``'s first look: an invariant over world variables that effect induction
+    proves (a few small queries, whatever the tree's size) needs no other engine."""
+    started = time.monotonic()
+    proof = effects.prove(bound, prop, Deadline(min(timeout_s, EFFECTS_FIRST_S)))
+    if proof is None:
+        return None
+    return CheckResult(prop, Verdict.PROVED, "auto:effects", None, None, f"holds on every path ({proof})",
+                       time.monotonic() - started, None)
+
+
+def _auto(tree: Tree, bound: BoundModel, system: System, props: Sequence[Property], timeout_s: float,
+          mode: TickMode | None, period_ms: int, jobs: int) -> list[CheckResult]:
+    """``auto`` for the properties effect induction did not prove (see the module)."""
     width = first_tick_width(tree, bound)
     if width.runs >= WIDE_TICK_RUNS:  # no enumeration finishes: all the time to the symbolic engines
         skipped = f"explicit engine not tried: {width.describe()}"
