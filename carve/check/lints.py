@@ -32,6 +32,7 @@ from typing import Callable
 
 from carve.check.explicit import ExplicitGraph, LimitReached
 from carve.check.system import Observed, System
+from carve.check.tick_width import first_tick_width
 from carve.errors import CarveError, SourceLocation
 from carve.model import registry
 from carve.model.contracts import BoundModel
@@ -46,9 +47,13 @@ from carve.runtime.state import Value
 
 _FALLBACKS = ("Fallback", "ReactiveFallback", "AsyncFallback", "FallbackStar")
 _SCRIPT_PORTS = {"Script": "code", "ScriptCondition": "code", "Precondition": "if"}
-#: How long the never-ticked lint may explore, in [s] (one tick of a large tree can branch
-#: exponentially; past this the lint says nothing).
-LINT_TIMEOUT_S = 5.0
+#: How long the never-ticked lint may explore, in [s], and one tick of it (a tick of a large
+#: tree can branch exponentially; past either the lint says nothing). ``carve verify``
+#: pays it after every verification, so it is kept short.
+LINT_TIMEOUT_S = 2.0
+LINT_TICK_TIMEOUT_S = 0.5
+#: A first tick with at least this many runs is not explored by the lint at all.
+LINT_WIDE_TICK_RUNS = 2 ** 16
 
 
 @dataclass(frozen=True, slots=True)
@@ -68,7 +73,7 @@ def lint(tree: Tree, bound: BoundModel, system: System | None = None, max_states
     found = [Lint("no-contract", f"leaf {tree.node(uid).name} ({tree.node(uid).id}) has no contract: "
                                  "anything may happen", tree.node(uid).location) for uid in bound.assumed]
     found += _unwritten_entries(tree, bound)
-    if system is not None:
+    if system is not None and first_tick_width(tree, bound).runs < LINT_WIDE_TICK_RUNS:
         found += _never_ticked(tree, system, max_states, timeout_s)
     return found
 
@@ -76,7 +81,7 @@ def lint(tree: Tree, bound: BoundModel, system: System | None = None, max_states
 def _never_ticked(tree: Tree, system: System, max_states: int, timeout_s: float) -> list[Lint]:
     # Observing nothing keeps the graph smallest; the system still collects every node ticked.
     system = system.with_observed(Observed(frozenset(), conflicts=False, violations=False))
-    graph = ExplicitGraph(system, max_states)
+    graph = ExplicitGraph(system, max_states, min(timeout_s, LINT_TICK_TIMEOUT_S))
     graph.timeout_s = timeout_s
     graph.deadline = time.monotonic() + timeout_s
     todo = list(graph.initial)

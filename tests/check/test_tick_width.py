@@ -84,3 +84,15 @@ def test_auto_gives_a_checklist_too_wide_to_enumerate_to_the_symbolic_engines_an
     proved, violated = verify(checklist, bound, [holds, fails], timeout_s=60)
     assert (proved.verdict, violated.verdict) == (Verdict.PROVED, Verdict.VIOLATED)
     assert "explicit engine not tried: the first tick alone has at least 2^24 runs" in proved.reason
+
+
+def test_the_never_ticked_lint_does_not_explore_a_tree_whose_first_tick_is_too_wide() -> None:
+    import time
+
+    from carve.check.lints import lint
+
+    checklist = tree(_checklist(24))
+    bound = bind(checklist, {"Check": CHECK})
+    started = time.monotonic()
+    assert [item.rule for item in lint(checklist, bound, System(checklist, bound))] == []
+    assert time.monotonic() - started < 0.5  # not the lint's 2 s of exploring
