@@ -3,6 +3,7 @@ lets ``auto`` skip an enumeration that cannot finish (BehaVerify's checklist: 2^
 
 from __future__ import annotations
 
+import pytest
 from hypothesis import HealthCheck, given, settings, target
 
 from carve.check.system import System
@@ -86,13 +87,14 @@ def test_auto_gives_a_checklist_too_wide_to_enumerate_to_the_symbolic_engines_an
     assert "explicit engine not tried: the first tick alone has at least 2^24 runs" in proved.reason
 
 
-def test_the_never_ticked_lint_does_not_explore_a_tree_whose_first_tick_is_too_wide() -> None:
-    import time
+def test_the_never_ticked_lint_does_not_explore_a_tree_whose_first_tick_is_too_wide(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    import carve.check.lints as lints
 
-    from carve.check.lints import lint
+    def explore(*args: object) -> list[lints.Lint]:
+        raise AssertionError("the lint explored a tick of 2^24 runs")
 
+    monkeypatch.setattr(lints, "_never_ticked", explore)
     checklist = tree(_checklist(24))
     bound = bind(checklist, {"Check": CHECK})
-    started = time.monotonic()
-    assert [item.rule for item in lint(checklist, bound, System(checklist, bound))] == []
-    assert time.monotonic() - started < 0.5  # not the lint's 2 s of exploring
+    assert lints.lint(checklist, bound, System(checklist, bound)) == []
