@@ -95,9 +95,10 @@ class ExplicitGraph:
     def check_time(self) -> None:
         now = time.monotonic()
         if self.deadline is not None and now > self.deadline:
-            raise LimitReached(f"timeout after {self.timeout_s:g} s ({self.states} states explored)")
+            raise LimitReached(f"timeout after {round(self.timeout_s or 0.0, 1):g} s ({self.states} states explored)")
         if self._tick_deadline is not None and now > self._tick_deadline:
-            raise LimitReached(f"one tick has more ways to go than {self.tick_timeout_s:g} s could enumerate "
+            limit_s = round(self.tick_timeout_s or 0.0, 2)
+            raise LimitReached(f"one tick has more ways to go than {limit_s:g} s could enumerate "
                                f"({self.states} states explored)")
 
     def successors(self, state: SystemState) -> list[SystemState]:
