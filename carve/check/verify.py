@@ -3,12 +3,13 @@
 ``auto`` first tries effect induction on each invariant over world variables (a proof
 that does not look at the tree). It skips the explicit engine when the first tick alone
 has more runs than it could enumerate (:mod:`carve.check.tick_width`); otherwise it runs
-the explicit engine first, on one graph shared by every property, within a
-state limit and a time that is a share of every property's time together (the graph is
-built once for all of them), at most half of one property's time, so the first property
-keeps time for the symbolic engines when the graph cannot be built, and it gives up early
-on a tick that branches too much to enumerate; the properties it cannot decide there (the graph is too big) go to the symbolic portfolio
-(:func:`carve.check.portfolio.check`) with what is left of their time. Every other
+the explicit engine first, on one graph shared by every property, within a state limit
+and a time that is a share of every property's time together (the graph is built once for
+all of them), at most half of one property's time, so the first property keeps time for
+the symbolic engines when the graph cannot be built, and it gives up early on a tick that
+branches too much to enumerate. The properties it cannot decide there go to the symbolic
+portfolio (:func:`carve.check.portfolio.check`) with what is left of their time, or, on
+a deep chain, first to it for a share and then back to the explicit search. Every other
 engine decides each property on its own.
 """
 
