@@ -32,7 +32,7 @@ from carve.check.verdict import CheckResult, Verdict
 from carve.errors import CarveError
 from carve.model.contracts import BoundModel
 from carve.model.ir import Tree
-from carve.model.properties import Property
+from carve.model.properties import Property, PropertyKind
 from carve.runtime.machine import TickMode
 
 
@@ -81,13 +81,29 @@ def verify(tree: Tree, bound: BoundModel, props: Sequence[Property], *, engine: 
 
 def _by_effects(bound: BoundModel, prop: Property, timeout_s: float) -> CheckResult | None:
     """``auto``'s first look: an invariant over world variables that effect induction
-    proves (a few small queries, whatever the tree's size) needs no other engine."""
+    proves (a few small queries, whatever the tree's size) needs no other engine, and
+    neither do carve's own properties when the contracts leave nothing to check."""
     started = time.monotonic()
-    proof = effects.prove(bound, prop, Deadline(min(timeout_s, EFFECTS_FIRST_S)))
+    vacuous = _vacuous(bound, prop)
+    proof = vacuous or effects.prove(bound, prop, Deadline(min(timeout_s, EFFECTS_FIRST_S)))
     if proof is None:
         return None
-    return CheckResult(prop, Verdict.PROVED, "auto:effects", None, None, f"holds on every path ({proof})",
-                       time.monotonic() - started, None)
+    return CheckResult(prop, Verdict.PROVED, "auto:contracts" if vacuous else "auto:effects", None, None,
+                       f"holds on every path ({proof})", time.monotonic() - started, None)
+
+
+def _vacuous(bound: BoundModel, prop: Property) -> str | None:
+    """Why one of carve's own properties holds by the contracts alone, or None."""
+    if prop.kind is PropertyKind.RESOURCE_EXCLUSION:
+        holders: dict[str, int] = {}
+        for _, contract in bound.contracts:
+            for resource in set(contract.resources):
+                holders[resource] = holders.get(resource, 0) + 1
+        if all(count < 2 for count in holders.values()):
+            return "no resource is held by two leaves' contracts"
+    if prop.kind is PropertyKind.PRECONDITIONS and all(c.requires is None for _, c in bound.contracts):
+        return "no contract has a precondition"
+    return None
 
 
 def _auto(tree: Tree, bound: BoundModel, system: System, props: Sequence[Property], timeout_s: float,
