@@ -18,7 +18,7 @@ parsing and printing the counterexamples:
   checklist: the same), so the default is plain. NuSMV builds each counterexample with
   the value of every DEFINE in every state: at L >= 11 that is most of its time (L = 11
   with ``-dcx``, no counterexample: 2.5 s instead of 25 s).
-- carve: ``carve verify --timeout T tree.xml properties.yaml`` (the entry point, or
+- carve: ``carve verify --timeout T --jobs J tree.xml properties.yaml`` (the entry point, or
   ``python -c 'carve.cli.main'`` when it is missing); carve also checks its two built-in
   properties (resource_exclusion, contract_preconditions), as every user gets them. The
   column ``carve checks [s]`` is the sum of the per-property times carve reports (its
@@ -167,8 +167,9 @@ def carve_command() -> list[str]:
     return [sys.executable, "-c", "import sys; from carve.cli import main; sys.exit(main(sys.argv[1:]))"]
 
 
-def run_carve(tree: Path, properties: Path, names: list[str], timeout_s: float) -> Run:
-    command = carve_command() + ["verify", "--timeout", f"{timeout_s:g}", tree.name, properties.name]
+def run_carve(tree: Path, properties: Path, names: list[str], timeout_s: float, jobs: int = 1) -> Run:
+    command = carve_command() + ["verify", "--timeout", f"{timeout_s:g}", "--jobs", str(jobs), tree.name,
+                                 properties.name]
     cpu, out, err, code = timed(command, timeout_s, tree.parent)
     if code is None:
         return Run(cpu, {n: "timeout" for n in names}, timed_out=True)
@@ -257,7 +258,7 @@ def measure(p: Problem, work: Path, args: argparse.Namespace) -> list[str]:
         if again(nusmv_runs):
             nusmv_runs.append(run_nusmv(args.nusmv, flags, model, names, args.timeout_s))
         if again(carve_runs):
-            carve_runs.append(run_carve(tree, properties, names, args.timeout_s))
+            carve_runs.append(run_carve(tree, properties, names, args.timeout_s, args.jobs))
     for tool, runs in (("NuSMV", nusmv_runs), ("carve", carve_runs)):
         for r in runs:
             if r.error:
@@ -305,6 +306,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--nusmv-flags", default="", help='e.g. "-dynamic -coi" (default: none)')
     parser.add_argument("--ltl", action="store_true", help="LTLSPEC G (...) instead of INVARSPEC")
     parser.add_argument("--keep", type=Path, help="write the models here and keep them")
+    parser.add_argument("--jobs", type=int, default=1, help="carve verify --jobs (default 1; NuSMV has one process)")
     args = parser.parse_args(argv)
     if args.sizes and not args.only:
         parser.error("--sizes needs --only (n and L are different sizes)")
