@@ -19,8 +19,8 @@ from carve.translate import budget
 from carve.translate.nodes.sequences import REACTIVE, SEQUENCES
 from carve.translate.terms import and_, is_true, not_, or_
 
-SINGLE_RUNNING = set(SEQUENCES) | set(REACTIVE) | {"IfThenElse", "WhileDoElse", "TryCatch"} | {
-    f"Switch{n}" for n in range(2, 7)}
+SINGLE_RUNNING = set(SEQUENCES) | set(REACTIVE) | {"IfThenElse", "WhileDoElse", "TryCatch", "RecoveryNode",
+                                                    "RoundRobin"} | {f"Switch{n}" for n in range(2, 7)}
 
 
 def candidates(tree: Tree, consts: Mapping[str, z3.ExprRef],
@@ -68,6 +68,12 @@ def candidates(tree: Tree, consts: Mapping[str, z3.ExprRef],
                 implies(running(child), idx == i)
                 implies(idx < i, idle(child))
             implies(idle(node), idx == 0)
+        if idx is not None and node.id in ("PipelineSequence", "RecoveryNode", "RoundRobin"):
+            # Nav2's: the index of the last (PipelineSequence) or only running child
+            for i, child in enumerate(kids):
+                implies(running(child), idx >= i if node.id == "PipelineSequence" else idx == i)
+            if node.id == "RecoveryNode":
+                implies(idx == 1, running(kids[1]))
         skipped = mem(node, "skipped")
         if skipped is not None:
             implies(idle(node), skipped == 0)
@@ -108,6 +114,9 @@ def candidates(tree: Tree, consts: Mapping[str, z3.ExprRef],
             for child in kids[:-1]:
                 implies(running(child), not_(in_catch))
             implies(idle(node), not_(in_catch))
+        failed = mem(node, "failed")
+        if failed is not None:  # RoundRobin keeps its failures only while a child runs
+            implies(failed > 0, running(node))
         count = mem(node, "count")
         if count is not None:
             implies(idle(node), count == 0)

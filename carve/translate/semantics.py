@@ -37,7 +37,7 @@ from carve.runtime.status import FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS
 from carve.translate import budget
 from carve.translate.exprs import SBool, SEnum, SNum, SStr, SymVal, Translator, Unsupported, from_domain, merge, \
     to_term
-from carve.translate.nodes import branching, decorators, leaves, parallel, sequences, timers
+from carve.translate.nodes import branching, decorators, leaves, nav2, parallel, sequences, timers
 from carve.model.semantics import Semantics
 from carve.translate.nodes.sequences import REACTIVE, REACTIVE_3_8, SEQUENCES, SEQUENCES_3_8
 from carve.translate.nodes.timers import TIMERS
@@ -56,9 +56,9 @@ Tick = Callable[["Unrolling", Node, z3.BoolRef], Fin]
 Halt = Callable[["Unrolling", Node, z3.BoolRef], None]
 #: Node types whose runners the translation reproduces (external leaves aside), by family.
 TICKS: dict[str, Tick] = {**sequences.TICKS, **parallel.TICKS, **branching.TICKS, **decorators.TICKS,
-                          **timers.TICKS, **leaves.TICKS}
+                          **timers.TICKS, **leaves.TICKS, **nav2.TICKS}
 HALTS: dict[str, Halt] = {**sequences.HALTS, **parallel.HALTS, **branching.HALTS, **decorators.HALTS,
-                          **timers.HALTS}
+                          **timers.HALTS, **nav2.HALTS}
 #: BT.CPP 3.8's node types: 4.10's less those 3.8 lacks, with its own ticks (the tables of
 #: carve.runtime.registry).
 _NOT_IN_3_8 = ("SequenceWithMemory", "AsyncSequence", "AsyncFallback", "ParallelAll", "TryCatch", "RunOnce",
@@ -225,6 +225,20 @@ class Unrolling:
             elif kind == "Sleep":
                 msec = self.int_port(node, "msec")
                 f = [("armed", "bool", 0, 1), ("rem", "int", 0, self.ticks(max(msec, 0)))]
+            elif kind == "PipelineSequence":
+                # the index of the last child that returned RUNNING
+                f = [("idx", "int", 0, max([i for i, c in enumerate(node.children) if self.may_run(c)], default=0))]
+            elif kind == "RecoveryNode":
+                # the recovery is current only while it runs; the count is kept while a
+                # child runs and after a skipped recovery
+                retries = self.int_port(node, "number_of_retries", "1")
+                task, recovery = node.children
+                kept = self.may_run(task) or self.may_run(recovery) or self.may_skip(recovery)
+                f = [("idx", "int", 0, 1 if retries >= 1 and self.may_run(recovery) else 0),
+                     ("retried", "int", 0, max(retries, 0) if kept else 0)]
+            elif kind == "RoundRobin":
+                # the turn moves on every completion; the failures are kept only while a child runs
+                f = [("idx", "int", 0, n - 1), ("failed", "int", 0, n - 1 if self.may_run(node) else 0)]
             if f:
                 fields[node.uid] = tuple(f)
         return Layout(fields)
@@ -264,7 +278,7 @@ class Unrolling:
         elif kind in self.sequences:
             result = some or (self.sequences[kind].yields and len(node.children) >= 2)
         elif kind in ("ParallelAll", "IfThenElse", "WhileDoElse", "TryCatch", "Inverter", "ForceSuccess",
-                      "ForceFailure", "SubTree", "RunOnce", "Timeout") or kind in REACTIVE or \
+                      "ForceFailure", "SubTree", "RunOnce", "Timeout") or kind in REACTIVE or kind in nav2.TICKS or \
                 (kind.startswith("Switch") and kind in CONTROLS):
             result = some
         elif kind in ("Repeat", "RetryUntilSuccessful"):
@@ -301,8 +315,11 @@ class Unrolling:
         kind = node.id
         if node.external or not kids:
             return False
-        if kind in SEQUENCES or kind in REACTIVE or kind in ("Parallel", "ParallelAll"):
+        if kind in SEQUENCES or kind in REACTIVE or kind in ("Parallel", "ParallelAll", "PipelineSequence",
+                                                             "RoundRobin"):
             return all(self.may_skip(child) for child in kids)
+        if kind == "RecoveryNode":  # a skipped recovery returns FAILURE
+            return self.may_skip(kids[0])
         if kind == "TryCatch":
             return all(self.may_skip(child) for child in kids[:-1])
         if kind in ("IfThenElse", "WhileDoElse") or (kind.startswith("Switch") and kind in CONTROLS):

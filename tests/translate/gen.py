@@ -8,6 +8,10 @@ change. Scripts stay inside the domains unless ``errors`` is set.
 With ``v3`` the trees are BT.CPP 3 files (no ``BTCPP_format``, ticked with BT.CPP 3.8's
 semantics): only the node types 3.8 has (SequenceStar, BlackboardCheckBool, Parallel's
 thresholds, SubTree with ``__shared_blackboard``), and no scripts.
+
+With ``nav2`` (BT.CPP 4 trees only) the root and about half of the other control nodes
+are Nav2's: PipelineSequence, RecoveryNode (``number_of_retries`` 0..2 or the default)
+and RoundRobin; nodes get scripts twice as often.
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ SEQUENCES = ("Sequence", "SequenceWithMemory", "AsyncSequence", "Fallback", "Asy
              "ReactiveFallback")
 DECORATORS = ("Inverter", "ForceSuccess", "ForceFailure", "KeepRunningUntilFailure")
 SEQUENCES_V3 = ("Sequence", "SequenceStar", "Fallback", "ReactiveSequence", "ReactiveFallback")
+NAV2_CONTROLS = ("PipelineSequence", "RecoveryNode", "RoundRobin")
 
 
 def world_variables() -> list[Variable]:
@@ -58,12 +63,14 @@ class Case:
 
 @st.composite
 def cases(draw: st.DrawFn, max_leaves: int = 6, errors: bool = False, timers: bool = True,
-          contracts: bool = True, environment: bool = True, scripts: bool = True, v3: bool = False) -> Case:
+          contracts: bool = True, environment: bool = True, scripts: bool = True, v3: bool = False,
+          nav2: bool = False) -> Case:
     leaves: list[tuple[str, str]] = []  # (name, "action" | "condition")
     subtrees: list[str] = []
 
     def script_attrs() -> str:
-        if v3 or not scripts or draw(st.integers(0, 3)) > 0:
+        # Nav2's nodes pass SKIPPED on in their own ways: more pre-conditions to skip children
+        if v3 or not scripts or draw(st.integers(0, 1 if nav2 else 3)) > 0:
             return ""
         attrs = []
         for attribute in draw(st.lists(st.sampled_from(["_skipIf", "_successIf", "_failureIf", "_while",
@@ -98,7 +105,9 @@ def cases(draw: st.DrawFn, max_leaves: int = 6, errors: bool = False, timers: bo
     def node(depth: int) -> str:
         if depth >= 3 or len(leaves) >= max_leaves or (depth > 0 and draw(st.integers(0, 3)) == 0):
             return leaf()
-        if v3:
+        if nav2 and not v3 and (depth == 0 or draw(st.booleans())):
+            kind = draw(st.sampled_from(NAV2_CONTROLS))
+        elif v3:
             kind = draw(st.sampled_from(SEQUENCES_V3 + DECORATORS + (
                 "Parallel", "IfThenElse", "WhileDoElse", "Switch2", "Repeat", "RetryUntilSuccessful",
                 "BlackboardCheckBool", "SubTree") + (("Timeout", "Delay") if timers else ())))
@@ -107,9 +116,14 @@ def cases(draw: st.DrawFn, max_leaves: int = 6, errors: bool = False, timers: bo
                 "Parallel", "ParallelAll", "IfThenElse", "WhileDoElse", "Switch2", "TryCatch", "Repeat",
                 "RetryUntilSuccessful", "RunOnce", "Precondition", "SubTree") + (("Timeout", "Delay") if timers else ())))
         attrs = script_attrs()
-        if kind in SEQUENCES or kind in SEQUENCES_V3:
+        if kind in SEQUENCES or kind in SEQUENCES_V3 or kind in ("PipelineSequence", "RoundRobin"):
             body = "".join(node(depth + 1) for _ in range(draw(st.integers(1, 3))))
             return f"<{kind}{attrs}>{body}</{kind}>"
+        if kind == "RecoveryNode":
+            retries = draw(st.sampled_from(["", ' number_of_retries="0"', ' number_of_retries="1"',
+                                            ' number_of_retries="2"']))
+            body = node(depth + 1) + node(depth + 1)
+            return f"<RecoveryNode{retries}{attrs}>{body}</RecoveryNode>"
         if kind in ("Parallel", "ParallelAll"):
             count = draw(st.integers(1, 3))
             body = "".join(node(depth + 1) for _ in range(count))

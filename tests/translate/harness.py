@@ -80,6 +80,12 @@ def encode(ts: TransitionSystem, system: System, state: SystemState) -> Values:
         elif kind == "Sleep":
             out[f"mem[{uid}].armed"] = data is not None
             out[f"mem[{uid}].rem"] = 0 if data is None else math.ceil((data - state.tree.now_ms) / period)
+        elif kind == "PipelineSequence":
+            out[f"mem[{uid}].idx"] = data
+        elif kind == "RecoveryNode":
+            out[f"mem[{uid}].idx"], out[f"mem[{uid}].retried"] = data
+        elif kind == "RoundRobin":
+            out[f"mem[{uid}].idx"], out[f"mem[{uid}].failed"] = data
     world = dict(state.world)
     board = dict(state.tree.blackboard)
     for variable in system.bound.world.variables:
@@ -108,10 +114,11 @@ def encode(ts: TransitionSystem, system: System, state: SystemState) -> Values:
         out["tick"] = obs.tick
     missing = names - set(out)
     assert not missing, f"no encoding for {sorted(missing)}"
-    # a status or a Sequence's counter the translation keeps as a constant (no state
-    # variable) must have that constant's value in every state the System reaches
+    # a status or a counter of a Sequence or a Nav2 node the translation keeps as a
+    # constant (no state variable) must have that constant's value in every state the
+    # System reaches
     for name, value in out.items():
-        if name not in names and (name.startswith("st[") or name.endswith((".idx", ".skipped"))):
+        if name not in names and (name.startswith("st[") or name.endswith((".idx", ".skipped", ".retried", ".failed"))):
             assert value == 0, f"the TS has no variable {name}, so it must be 0 (IDLE), but the System has {value}"
     return {name: value for name, value in out.items() if name in names}
 
