@@ -312,7 +312,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--sizes needs --only (n and L are different sizes)")
     if not (Path(args.nusmv).is_file() and os.access(args.nusmv, os.X_OK)):
         print(f"no NuSMV binary at {args.nusmv} (give --nusmv PATH or NUSMV=PATH). Build NuSMV 2.5.4 with\n"
-              "  bash ../shared/peers/build_nusmv.sh DIR      (from the repository's root; DIR/NuSMV-2.5.4/nusmv/NuSMV)\n"
+              "  bash benchmarks/build_nusmv.sh DIR      (from the repository's root; DIR/NuSMV-2.5.4/nusmv/NuSMV)\n"
               "It needs Debian's bison, flex, libreadline-dev, libexpat1-dev and zlib1g-dev\n"
               "(apt-get install bison flex libreadline-dev libexpat1-dev zlib1g-dev) and takes about 4 minutes.",
               file=sys.stderr)

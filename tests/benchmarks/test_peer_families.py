@@ -34,7 +34,7 @@ def names(p: pf.Problem) -> list[str]:
 def needs_nusmv() -> None:
     if not (Path(NUSMV).is_file() and os.access(NUSMV, os.X_OK)):
         pytest.skip(f"no NuSMV 2.5.4 binary at {NUSMV} (set NUSMV=PATH; build it with "
-                    "bash ../shared/peers/build_nusmv.sh DIR)")
+                    "bash benchmarks/build_nusmv.sh DIR)")
 
 
 @pytest.mark.parametrize(("family", "which", "size"), [("checklist", "all", 3), ("binary", "both", 3)])
