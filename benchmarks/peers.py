@@ -52,6 +52,7 @@ import signal
 import statistics
 import subprocess
 import sys
+import shutil
 import tempfile
 from collections import Counter
 from dataclasses import dataclass
@@ -59,7 +60,8 @@ from pathlib import Path
 
 from peer_families import BINARY_PROBLEMS, CHECKLIST_PROBLEMS, Problem, problem
 
-DEFAULT_NUSMV = "/work/peers/nusmv_build/NuSMV-2.5.4/nusmv/NuSMV"
+#: The NuSMV binary: $NUSMV, else ``NuSMV`` on the PATH (None: not found).
+DEFAULT_NUSMV = os.environ.get("NUSMV") or shutil.which("NuSMV")
 SIZES = {"checklist": [50, 100, 200], "binary": [8, 9, 10, 11, 12]}
 ALL_MAX_N = 50  # "checklist all 2n" only up to this n
 BUILTINS = ("resource_exclusion", "contract_preconditions")
@@ -302,7 +304,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--timeout-s", type=float, default=120.0, help="per process, wall clock (and carve's --timeout)")
     parser.add_argument("--once-above", type=float, default=30.0, help="a run longer than this [s] is not repeated")
-    parser.add_argument("--nusmv", default=os.environ.get("NUSMV", DEFAULT_NUSMV))
+    parser.add_argument("--nusmv", default=DEFAULT_NUSMV, help="the NuSMV binary (default: $NUSMV, else NuSMV on the PATH)")
     parser.add_argument("--nusmv-flags", default="", help='e.g. "-dynamic -coi" (default: none)')
     parser.add_argument("--ltl", action="store_true", help="LTLSPEC G (...) instead of INVARSPEC")
     parser.add_argument("--keep", type=Path, help="write the models here and keep them")
@@ -310,8 +312,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.sizes and not args.only:
         parser.error("--sizes needs --only (n and L are different sizes)")
-    if not (Path(args.nusmv).is_file() and os.access(args.nusmv, os.X_OK)):
-        print(f"no NuSMV binary at {args.nusmv} (give --nusmv PATH or NUSMV=PATH). Build NuSMV 2.5.4 with\n"
+    if args.nusmv is None or not (Path(args.nusmv).is_file() and os.access(args.nusmv, os.X_OK)):
+        where = f"at {args.nusmv}" if args.nusmv else "on the PATH"
+        print(f"no NuSMV binary {where} (give --nusmv PATH or NUSMV=PATH). Build NuSMV 2.5.4 with\n"
               "  bash benchmarks/build_nusmv.sh DIR      (from the repository's root; DIR/NuSMV-2.5.4/nusmv/NuSMV)\n"
               "It needs Debian's bison, flex, libreadline-dev, libexpat1-dev and zlib1g-dev\n"
               "(apt-get install bison flex libreadline-dev libexpat1-dev zlib1g-dev) and takes about 4 minutes.",

@@ -18,7 +18,7 @@ import families  # noqa: E402
 import peer_families as pf  # noqa: E402
 import peers  # noqa: E402
 
-NUSMV = os.environ.get("NUSMV", peers.DEFAULT_NUSMV)
+NUSMV = peers.DEFAULT_NUSMV
 SMALL = [("checklist", which, n) for n in (2, 3) for which in ("hold0", "viol0", "all")] + \
         [("binary", which, levels) for levels in (2, 3) for which in ("below_top", "at_most_top", "both")]
 
@@ -32,8 +32,8 @@ def names(p: pf.Problem) -> list[str]:
 
 
 def needs_nusmv() -> None:
-    if not (Path(NUSMV).is_file() and os.access(NUSMV, os.X_OK)):
-        pytest.skip(f"no NuSMV 2.5.4 binary at {NUSMV} (set NUSMV=PATH; build it with "
+    if NUSMV is None or not (Path(NUSMV).is_file() and os.access(NUSMV, os.X_OK)):
+        pytest.skip(f"no NuSMV 2.5.4 binary ({NUSMV or 'none on the PATH'}; set NUSMV=PATH; build it with "
                     "bash benchmarks/build_nusmv.sh DIR)")
 
 
