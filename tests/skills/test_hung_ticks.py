@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import signal
+import threading
 import time
 from pathlib import Path
 
@@ -19,6 +20,7 @@ import pytest
 from carve.skills.interface import BT_HALTED, BT_RUNNING, SkillError, thrift
 from carve.skills.serve import Serving, load_config
 from carve.skills.transport import Address, Connection
+from tests.skills.server_fault_skills import Hanging
 
 HANG_S = 1.5
 LEASE_S = 0.5
@@ -54,6 +56,18 @@ def _wait_for(predicate: object, limit_s: float) -> None:
     while not predicate():  # type: ignore[operator]
         assert time.monotonic() < end, f"not within {limit_s} s"
         time.sleep(0.01)
+
+
+def _given_up_while_stopped(serving: Serving, method: str) -> None:
+    """A request to a SIGSTOPped server: it waits in the socket until the client gives up
+    and closes; then the server goes on (SIGCONT)."""
+    pid = serving.processes["/hanging"].pid or 0
+    os.kill(pid, signal.SIGSTOP)
+    try:
+        with pytest.raises(Exception):
+            _call(serving.addresses["/hanging"], method, timeout_s=0.3)
+    finally:
+        os.kill(pid, signal.SIGCONT)
 
 
 def test_a_halt_of_an_action_whose_tick_hangs_is_served_at_once_and_what_the_tick_started_later_is_halted_again(
@@ -93,13 +107,7 @@ def test_a_tick_that_waited_in_a_stopped_servers_socket_while_its_client_gave_up
     serving, log = _serve_hanging(tmp_path)
     with serving:
         address = serving.addresses["/hanging"]
-        process = serving.processes["/hanging"]
-        os.kill(process.pid or 0, signal.SIGSTOP)
-        try:
-            with pytest.raises(Exception):  # the request waits in the socket; the client gives up and closes
-                _call(address, "request_tick", timeout_s=0.3)
-        finally:
-            os.kill(process.pid or 0, signal.SIGCONT)
+        _given_up_while_stopped(serving, "request_tick")
         time.sleep(0.3)  # the server reads the stale request, and sees its client closed
         assert _lines(log) == []  # the tick never reached the skill: nothing was started
         assert _call(address, "request_tick") == BT_RUNNING  # a client that waits is served
@@ -112,22 +120,13 @@ def test_a_halt_that_waited_in_a_stopped_servers_socket_while_its_client_gave_up
     with serving:
         address = serving.addresses["/hanging"]
         assert _call(address, "request_tick") == BT_RUNNING
-        process = serving.processes["/hanging"]
-        os.kill(process.pid or 0, signal.SIGSTOP)
-        try:
-            with pytest.raises(Exception):  # the halt waits in the socket; the client gives up and closes
-                _call(address, "request_halt", timeout_s=0.3)
-        finally:
-            os.kill(process.pid or 0, signal.SIGCONT)
+        _given_up_while_stopped(serving, "request_halt")
         _wait_for(lambda: len(_lines(log)) == 2, MARGIN_S)  # stopping is always safe: it is served
         assert _lines(log) == ["tick kitchen", "halt kitchen"]
         assert _call(address, "request_status") == BT_HALTED
 
 
 def test_a_late_answer_of_a_hung_tick_is_dropped_and_its_next_tick_is_served_again() -> None:
-    from tests.skills.server_fault_skills import Hanging
-    import threading
-
     skill = Hanging(log=os.devnull, hang_s=0.5)
     target = thrift.ActionID("kitchen", "", 1)
     assert skill.request_tick(target, {}) == BT_RUNNING
