@@ -3,16 +3,19 @@
 from __future__ import annotations
 
 import argparse
+import io
 import os
 import sys
 from typing import Sequence
 
 from typing import TYPE_CHECKING
 
+from carve import DISTRIBUTION, __version__
 from carve.check.verdict import ENGINES
 from carve.errors import CarveError
 
 if TYPE_CHECKING:
+    from carve.batch.session import TreeReport
     from carve.model.ir import Tree
     from carve.runtime.machine import TickMode
 
@@ -48,6 +51,45 @@ def _mode(tree: Tree, requested: str | None) -> TickMode:
     return TickMode.for_semantics(tree.semantics, TickMode(requested) if requested else None)
 
 
+def _version() -> str:
+    """The installed distribution's version; the source's own when carve is not installed."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(DISTRIBUTION)
+    except PackageNotFoundError:
+        return f"{__version__} (not installed as {DISTRIBUTION})"
+
+
+def _check_output(option: str, path: str | None, makes_directories: bool = False) -> None:
+    """Refuses an output path that cannot be written before any work is done (not after a
+    long verification or run). ``makes_directories``: the writer creates missing ones."""
+    if path is None:
+        return
+    from pathlib import Path
+
+    target = Path(path)
+    if target.is_dir() and not makes_directories:
+        raise CarveError(f"{option} {path}: cannot write the file: it is a directory", expected="a file's path")
+    if target.exists():
+        if not os.access(target, os.W_OK):
+            raise CarveError(f"{option} {path}: cannot write the file: it is not writable",
+                             expected="a file this user may write")
+        return
+    directory = target.parent
+    while makes_directories and not directory.exists() and directory != directory.parent:
+        directory = directory.parent
+    if not directory.exists():
+        raise CarveError(f"{option} {path}: cannot write the file: the directory {directory} does not exist",
+                         expected="a path in an existing directory")
+    if not directory.is_dir():
+        raise CarveError(f"{option} {path}: cannot write the file: {directory} is a file, not a directory",
+                         expected="a path in a directory")
+    if not os.access(directory, os.W_OK | os.X_OK):
+        raise CarveError(f"{option} {path}: cannot write the file: the directory {directory} is not writable",
+                         expected="a path in a directory this user may write")
+
+
 def _tick(args: argparse.Namespace) -> int:
     from carve.runtime.scripted import load_script
     from carve.runtime.tick_trace import scripted_trace
@@ -62,13 +104,36 @@ def _tick(args: argparse.Namespace) -> int:
     return 0
 
 
+def _is_tree_file(path: str) -> bool:
+    """For ``lint --only-bt``: False, with a note, for an XML file of another kind (a ROS
+    package.xml, a URDF, a launch file: their document element is not BT.CPP's <root>).
+    A file that cannot be read or parsed counts as a tree: loading it says what is wrong."""
+    from carve.check.lints import document_element
+
+    element = document_element(path)
+    if element is None or element == "root":
+        return True
+    print(f"{path}: skipped: not a BehaviorTree.CPP file (its document element is <{element}>, not <root>)",
+          file=sys.stderr)
+    return False
+
+
 def _lint(args: argparse.Namespace) -> int:
     from carve.check.lints import load_errors, tree_lints
-    from carve.model.xml_loader import load_tree
+    from carve.model.xml_loader import load_models_file, load_tree
 
     status = 0
     for path in args.trees:
+        if args.only_bt and not _is_tree_file(path):
+            continue
         try:
+            models = load_models_file(path)
+            if models is not None:  # Groot's file of node models: checked as a tree's would be, nothing to tick
+                count = len(models.models)
+                print(f"{path}: ok: models of {count} node{'s' if count != 1 else ''}, no tree")
+                for model_warning in models.warnings:
+                    print(model_warning)
+                continue
             tree = _with_enums(load_tree(path), args.enum, None)
         except CarveError as exc:
             print(exc, file=sys.stderr)
@@ -94,48 +159,49 @@ def _lint(args: argparse.Namespace) -> int:
 
 
 def _verify(args: argparse.Namespace) -> int:
-    from carve.check import reports
-    from carve.check.lints import lint
-    from carve.check.system import System
-    from carve.check.verify import verify
-    from carve.model.properties_yaml import load_for_tree
-    from carve.runtime.trace import write_jsonl
+    from carve.batch import output
+    from carve.batch.jobs import collect
+    from carve.batch.session import VerifySettings, verify_all
+    from carve.batch.shard import EVERYTHING, Shard
 
-    tree = _load(args.tree, args.semantics, args.enum, args.properties)
-    mode = _mode(tree, args.mode)
-    bound, props = load_for_tree(args.properties, tree)
-    print(f"{args.tree}: {tree.semantics_text()}, {mode.label}", file=sys.stderr)
-    assumed = [tree.node(uid).name for uid in bound.assumed]
-    if assumed:
-        note = f"assumed 'anything may happen' for leaves without a contract: {', '.join(assumed)}"
-        if args.strict:
-            raise CarveError(f"--strict: {note}", tree.root.location, expected="a contract for every leaf")
-        print(f"note: {note}", file=sys.stderr)
-    selected = [p for p in props.properties if not args.property or p.name in args.property]
-    unknown = set(args.property or ()) - {p.name for p in props.properties}
-    if unknown:
-        raise CarveError(f"unknown property '{sorted(unknown)[0]}'", found=sorted(unknown)[0],
-                         choices=[p.name for p in props.properties])
-    results = verify(tree, bound, selected, engine=args.engine, timeout_s=args.timeout, mode=mode,
-                     period_ms=args.period_ms, jobs=args.jobs)
-    warnings = lint(tree, bound, System(tree, bound, mode, args.period_ms))
-    for warning in warnings:
-        print(warning, file=sys.stderr)
-    if args.format == "sarif":
-        text = reports.to_sarif_text(results, warnings)
-    elif args.format == "junit":
-        text = reports.to_junit(results, tree, args.tree)
-    else:
-        text = reports.to_text(results, tree)
+    jobs = collect(args.paths)
+    _check_output("--output", args.output)
+    _check_output("--trace-out", args.trace_out, makes_directories=len(jobs.pairs) > 1)  # many trees: a directory
+    chatter = io.StringIO() if args.quiet else sys.stderr  # --quiet: no notes, warnings nor lints
+    for tree in jobs.unpaired:
+        print(f"note: {tree} is left out: no properties file of its name beside it", file=chatter)
+    settings = VerifySettings(engine=args.engine, timeout_s=args.timeout, mode=args.mode, period_ms=args.period_ms,
+                              semantics=args.semantics, enums=tuple(args.enum), properties=tuple(args.property or ()),
+                              strict=args.strict, jobs=args.jobs,
+                              shard=Shard.parse(args.shard) if args.shard else EVERYTHING, cache=args.cache)
+    outcome = verify_all(jobs.pairs, settings, chatter)
+    for report in outcome:
+        for warning in report.lints:
+            print(warning, file=chatter)
+    text = _quiet_text(outcome) if args.quiet and args.format == "text" else output.render(outcome, args.format)
     if args.output:
         with open(args.output, "w") as out:
             out.write(text)
     else:
         print(text)
-    traced = [r for r in results if r.trace is not None and r.trace.steps]
-    if args.trace_out and traced:
-        write_jsonl(traced[0].trace, args.trace_out)  # type: ignore[arg-type]
-    return reports.exit_code(results, args.allow_bounded)
+    if args.trace_out:
+        output.write_traces(outcome, args.trace_out)
+    return output.exit_code(outcome, args.allow_bounded)
+
+
+def _quiet_text(outcome: Sequence[TreeReport]) -> str:
+    """``verify --quiet``: each property's verdict line (after its tree's name when there
+    are many trees), each tree that could not be loaded, and the summary."""
+    from carve.batch.output import summary
+    from carve.check.reports import summary_line
+
+    lines = []
+    for report in outcome:
+        if report.error is not None:
+            lines.append(str(report.error))
+        prefix = f"{report.job.label}: " if len(outcome) > 1 else ""
+        lines += [prefix + summary_line(result) for result in report.results]
+    return "\n".join(lines + [summary(outcome)])
 
 
 def _replay(args: argparse.Namespace) -> int:
@@ -203,6 +269,9 @@ def _skills(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace) -> int:
     from carve.runtime.run import RunOptions, run_command
 
+    _check_output("--trace-out", args.trace_out)
+    _check_output("--record", args.record, makes_directories=True)  # PNG frames: a directory it creates
+    _check_output("--plot", args.plot)
     return run_command(RunOptions(
         args.tree, properties=args.properties, no_properties=args.no_properties, blackboard=args.blackboard,
         skills=args.skills, skills_config=args.skills_config, script=args.script, registry=args.registry,
@@ -211,7 +280,7 @@ def _run(args: argparse.Namespace) -> int:
         exactly=args.exactly, semantics=args.semantics, enums=tuple(args.enum), max_ticks=args.max_ticks or None, trace_out=args.trace_out,
         on_violation=args.on_violation, tick_bound_ms=args.tick_bound_ms, halt_bound_ms=args.halt_bound_ms,
         timeout_s=args.timeout, quiet=args.quiet, robot=args.robot, scene=args.scene, fault=args.fault,
-        record=args.record, plot=args.plot))
+        record=args.record, plot=args.plot, groot2_port=args.groot2, groot2_linger_s=args.groot2_linger_s))
 
 
 def _show(args: argparse.Namespace) -> int:
@@ -254,13 +323,36 @@ def _positive_ms(text: str) -> int:
     return value
 
 
+_SCRIPT_FORMAT = ("one line per leaf, 'NAME: R, R, S' (its successive results; the last repeats), 'R*3' for "
+                  "R, R, R, a trailing '*' to cycle, 'default: S' for the leaves not listed")
+_SCRIPT_HELP = "leaf script: " + _SCRIPT_FORMAT
+_VERIFY_EXIT_CODES = """\
+exit codes:
+  0  every property proved (a reachable one: reached)
+  1  some property violated (a reachable one: unreachable)
+  2  bad input: a file, option or value carve cannot use, or a tree that cannot be loaded
+  3  none violated, but some undecided: UNKNOWN (a timeout or a solver's unknown is never
+     a pass), or HOLDS UP TO K TICKS (no proof) without --allow-bounded"""
+
+
+def _command(commands: argparse._SubParsersAction[argparse.ArgumentParser], name: str, summary: str,
+             epilog: str | None = None) -> argparse.ArgumentParser:
+    """A subcommand whose own --help starts with its summary (and ends with ``epilog``,
+    kept as written: exit codes)."""
+    return commands.add_parser(name, help=summary, description=summary[0].upper() + summary[1:] + ".",
+                               epilog=epilog, formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="carve", description="Verify and run BehaviorTree.CPP trees.")
-    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    parser.add_argument("--version", action="version", version=f"carve {_version()}",
+                        help="print carve's version and exit")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
+                                     help="one of these ('carve COMMAND --help' for its own):")
 
-    tick = commands.add_parser("tick", help="tick a tree with scripted leaves and print the trace")
+    tick = _command(commands, "tick", "tick a tree with scripted leaves and print the trace")
     tick.add_argument("tree", help="BehaviorTree.CPP XML file")
-    tick.add_argument("--script", required=True, help="leaf script (see carve/runtime/scripted.py)")
+    tick.add_argument("--script", required=True, help=_SCRIPT_HELP)
     tick.add_argument("--ticks", type=_tick_count, required=True, help="number of root ticks (at least 1)")
     tick.add_argument("--exactly", action="store_true", help="tickExactlyOnce instead of tickOnce (BT.CPP 4.10)")
     tick.add_argument("--semantics", choices=("3", "4"), help=_SEMANTICS_HELP)
@@ -268,13 +360,22 @@ def build_parser() -> argparse.ArgumentParser:
                       help="simulated time per tick in [ms] (default 100)")
     tick.set_defaults(run=_tick)
 
-    lint = commands.add_parser("lint", help="load trees and report problems without running anything")
+    lint = _command(commands, "lint", "load trees and report problems without running anything",
+                    "exit codes:\n  0  every tree loads (warnings may be printed)\n"
+                    "  2  some tree has errors, or cannot be read")
     lint.add_argument("trees", nargs="+", help="BehaviorTree.CPP XML files")
+    lint.add_argument("--only-bt", action="store_true",
+                      help="skip (with a note) XML files that are not BehaviorTree.CPP files: those whose document "
+                           "element is not <root>, as a ROS package.xml, a URDF or a launch file (the pre-commit "
+                           "hook's choice)")
     lint.set_defaults(run=_lint)
 
-    verify = commands.add_parser("verify", help="prove or refute the properties of a tree with its contracts")
-    verify.add_argument("tree", help="BehaviorTree.CPP XML file")
-    verify.add_argument("properties", help="properties YAML file (it names the contracts it uses)")
+    verify = _command(commands, "verify", "prove or refute the properties of a tree with its contracts",
+                      _VERIFY_EXIT_CODES)
+    verify.add_argument("paths", nargs="+", metavar="PATH",
+                        help="TREE.xml PROPS.yaml (the properties file names the contracts it uses); or, to "
+                             "verify many trees at once, directories (every TREE.xml with a TREE.yaml beside it) "
+                             "and list files (.yaml: entries 'tree: ...' and 'properties: ...')")
     verify.add_argument("--engine", default="auto", choices=ENGINES,
                         help="auto (explicit states, then BMC, PDR and k-induction), explicit, bmc (bounded: "
                              "shortest counterexamples), kind (k-induction), pdr (Z3 Spacer) (default: auto)")
@@ -289,24 +390,39 @@ def build_parser() -> argparse.ArgumentParser:
     verify.add_argument("--period-ms", type=_positive_ms, default=100,
                         help="simulated time between root ticks in [ms], what timers (Timeout, Delay, Sleep, "
                              "RateController) count (default 100)")
-    verify.add_argument("--format", default="text", choices=("text", "sarif", "junit"), help="report format")
+    verify.add_argument("--format", default="text", choices=("text", "sarif", "junit"),
+                        help="report format: text (default), sarif (SARIF 2.1.0, for code scanning) or junit")
     verify.add_argument("--output", help="write the report to this file instead of standard output")
-    verify.add_argument("--trace-out", help="write the first counterexample (or witness) as JSON lines")
+    verify.add_argument("--trace-out", help="write the first counterexample (or witness) as JSON lines; with many "
+                                            "trees a directory, one file per tree")
+    verify.add_argument("--cache", metavar="DIR",
+                        help="keep definite verdicts in DIR and reuse them while the tree, its includes, "
+                             "properties, contracts, settings and carve itself are byte for byte the same")
+    verify.add_argument("--shard", metavar="K/N",
+                        help="check only the K-th of N equal shares of the (tree, property) pairs, for a CI "
+                             "matrix of N machines")
     verify.add_argument("--property", action="append", help="check only this property (repeatable)")
     verify.add_argument("--strict", action="store_true", help="fail when a leaf has no contract")
     verify.add_argument("--allow-bounded", action="store_true",
                         help="let HOLDS UP TO K (no proof) pass the exit code")
+    verify.add_argument("--quiet", action="store_true",
+                        help="print only each property's verdict line and the summary: no counterexamples, "
+                             "notes, warnings nor lints (a SARIF or JUnit report is unchanged)")
     verify.set_defaults(run=_verify)
 
-    replay = commands.add_parser("replay", help="re-run a counterexample on the runtime core and confirm it")
+    replay = _command(commands, "replay", "re-run a counterexample on the runtime core and confirm it",
+                      "exit codes:\n  0  the trace replays: the counterexample, witness or run is confirmed\n"
+                      "  1  it does not replay, or has no tick\n  2  bad input")
     replay.add_argument("trace", help="trace file written by carve verify --trace-out or carve run (JSON lines); a "
                                       "trace cut by a killed run replays as far as it goes, and says so")
     replay.add_argument("--properties", help="properties file (default: the one named in the trace)")
     replay.set_defaults(run=_replay)
 
-    skills = commands.add_parser("skills", help="skill servers: 'carve skills serve CONFIG'")
-    skills.add_argument("action", choices=("serve",))
-    skills.add_argument("rest", nargs=argparse.REMAINDER, help="CONFIG (see carve/skills/serve.py)")
+    skills = _command(commands, "skills", "skill servers: 'carve skills serve CONFIG'")
+    skills.add_argument("action", choices=("serve",), help="serve: start the servers CONFIG lists and serve until "
+                                                           "interrupted")
+    skills.add_argument("rest", nargs=argparse.REMAINDER, metavar="CONFIG ...",
+                        help="the servers' YAML configuration and serve's options ('carve skills serve --help')")
     skills.set_defaults(run=_skills)
 
     run = commands.add_parser("run", help="run a tree against its skills, monitoring its contracts and properties",
@@ -325,7 +441,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="with --skills remote: start nothing, find skill servers that already run (carve skills "
                           "serve) through this registry file or name service, and tick on the wall clock")
     run.add_argument("--script", help="the leaf script of --skills scripted (default: <tree>.script next to the "
-                                      "tree; see carve/runtime/scripted.py)")
+                                      "tree), as carve tick's: " + _SCRIPT_FORMAT)
     run.add_argument("--skills-config", help="carve skills serve configuration (default: <tree>.skills.yaml next to "
                                               "the tree, else the seed skills)")
     run.add_argument("--realtime", action="store_true", help="tick on the wall clock instead of simulated time")
@@ -344,20 +460,28 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--timeout", type=float, default=0.5, help="remote skills: time limit of every call in [s]")
     run.add_argument("--quiet", action="store_true", help="no line per tick, only violations and the summary")
     run.add_argument("--robot", default="mujoco", help="the robot the seed skills drive: mujoco (default: the MuJoCo "
-                                                        "kitchen, sim/kitchen.xml) or kinematic (no physics)")
-    run.add_argument("--scene", help="the MuJoCo model (default: sim/kitchen.xml)")
+                                                        "kitchen carve ships, as sim/kitchen.xml) or kinematic (no "
+                                                        "physics)")
+    run.add_argument("--scene", help="the MuJoCo model (default: the kitchen carve ships; sim/kitchen.xml in "
+                                     "carve's repository is a copy to start from)")
     run.add_argument("--fault", help="inject a fault into the MuJoCo world: bottle_moved, grasp_slip or base_blocked")
     run.add_argument("--record", metavar="PATH", help="render the run offscreen: a video (.mp4, .gif) or PNG frames "
                                                       "(a directory); with a plot (PATH with .png)")
     run.add_argument("--plot", metavar="FILE.png", help="plot the base's path and the skills' timeline")
+    run.add_argument("--groot2", nargs="?", const=1667, type=int, metavar="PORT",
+                     help="publish the run live over the Groot2 protocol, as BT.CPP 4's Groot2Publisher, on PORT "
+                          "(default 1667) and PORT+1, for Groot2 or btview (needs pyzmq: pip install '.[groot2]')")
+    run.add_argument("--groot2-linger-s", type=float, default=0.0, metavar="S",
+                     help="with --groot2: keep serving the run's last state for S seconds after it ends (Ctrl-C "
+                          "ends it early)")
     run.set_defaults(run=_run)
 
     for command in (tick, lint, verify, replay, run):
         command.add_argument("--enum", action="append", default=[], metavar="NAME=VALUE",
                              help="a scripting enum value, as BT.CPP's registerScriptingEnum (repeatable)")
 
-    show = commands.add_parser("show", help="print a tree as an outline with uids and lines")
-    show.add_argument("tree")
+    show = _command(commands, "show", "print a tree as an outline with uids and lines")
+    show.add_argument("tree", help="BehaviorTree.CPP XML file")
     show.add_argument("--semantics", choices=("3", "4"), help=_SEMANTICS_HELP)
     show.set_defaults(run=_show)
     return parser
@@ -375,6 +499,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # the reader went away (carve ... | head): not an error of ours
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except OSError as exc:  # a file that went away or could not be written mid-way: bad input, no traceback
+        if exc.filename is None:
+            raise
+        print(CarveError(f"cannot use {exc.filename}: {exc.strerror}"), file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

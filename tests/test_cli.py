@@ -1,12 +1,15 @@
-"""The command line: tick, lint and show, and errors that never become tracebacks."""
+"""The command line: tick, lint and show, help for every argument, and errors that never become
+tracebacks."""
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 import pytest
+import yaml
 
-from carve.cli import main
+from carve.cli import build_parser, main
 
 ROOT = Path(__file__).parent.parent
 CASE = ROOT / "tests/conformance/core/case001_0000"
@@ -103,3 +106,77 @@ def test_enum_on_the_command_line_gives_scripts_a_value_bt_cpp_registers_in_cpp(
     assert main(["tick", str(tree), "--script", str(script), "--ticks", "1", "--enum", "RED"]) == 2
     err = capsys.readouterr().err
     assert "--enum takes NAME=VALUE" in err and "Traceback" not in err
+
+
+def _commands() -> dict[str, argparse.ArgumentParser]:
+    parser = build_parser()
+    subparsers = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return {"carve": parser, **{f"carve {name}": sub for name, sub in subparsers.choices.items()}}
+
+
+def test_every_command_and_every_argument_has_help_text() -> None:
+    missing = [f"{command} {action.dest}" for command, parser in _commands().items()
+               for action in parser._actions if not action.help]
+    assert missing == []
+    assert all(parser.description for command, parser in _commands().items() if command != "carve")
+
+
+def test_help_never_points_into_source_files(capsys: pytest.CaptureFixture[str]) -> None:
+    texts = [parser.format_help() for parser in _commands().values()]
+    with pytest.raises(SystemExit):
+        main(["skills", "serve", "--help"])
+    texts.append(capsys.readouterr().out)
+    assert [line for text in texts for line in text.splitlines() if ".py" in line] == []
+
+
+ROS_FILES = {
+    "package.xml": '<?xml version="1.0"?>\n<package format="3"><name>demo</name><version>0.1.0</version></package>',
+    "robot.urdf": '<robot name="r"><link name="base"/></robot>',
+    "bringup.launch.xml": '<launch><node pkg="demo" exec="demo"/></launch>',
+}
+
+
+def test_lint_only_bt_skips_xml_files_that_are_not_behavior_trees_with_a_note(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    for name, text in ROS_FILES.items():
+        (tmp_path / name).write_text(text)
+    assert main(["lint", "--only-bt", *(str(tmp_path / name) for name in ROS_FILES)]) == 0
+    out, err = capsys.readouterr()
+    assert out == ""
+    assert f"{tmp_path / 'package.xml'}: skipped: not a BehaviorTree.CPP file (its document element is <package>" in err
+    assert "<robot>" in err and "<launch>" in err
+    assert main(["lint", str(tmp_path / "package.xml")]) == 2  # without --only-bt it is an error, as before
+
+
+def test_lint_only_bt_still_lints_every_kind_of_behavior_tree_file(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    models = tmp_path / "models.xml"  # Groot's file of node models: no tree, still checked
+    models.write_text('<root BTCPP_format="4"><TreeNodesModel><Action ID="GoTo"><input_port name="goal"/></Action>'
+                      '<Bogus/></TreeNodesModel></root>')
+    v4, v3 = ROOT / "trees/fetch_bottle.xml", ROOT / "trees/v3/guarded_sequence.xml"
+    assert main(["lint", "--only-bt", str(v4), str(v3), str(models)]) == 0
+    out = capsys.readouterr().out
+    assert f"{v4}: ok: 12 nodes" in out and f"{v3}: ok: 6 nodes" in out
+    assert f"{models}: ok: models of 1 node, no tree" in out and "<Bogus> in <TreeNodesModel> is skipped" in out
+    broken = tmp_path / "broken.xml"  # not XML past its <root>: a tree with a typo, linted, not skipped
+    broken.write_text('<root BTCPP_format="4"><BehaviorTree ID="M"><Sequence></BehaviorTree></root>')
+    assert main(["lint", "--only-bt", str(broken)]) == 2
+    assert "malformed XML" in capsys.readouterr().err
+
+
+def test_the_pre_commit_hook_lints_with_only_bt() -> None:
+    hooks = {hook["id"]: hook for hook in yaml.safe_load((ROOT / ".pre-commit-hooks.yaml").read_text())}
+    assert hooks["carve-lint"]["entry"] == "carve lint --only-bt"
+
+
+def test_run_refuses_an_output_it_cannot_write_before_it_starts(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    tree = str(ROOT / "trees/fetch_bottle.xml")
+    (tmp_path / "a_file").write_text("")
+    cases = {("--plot", str(tmp_path / "missing/plot.png")): "the directory",
+             ("--trace-out", str(tmp_path)): "it is a directory",
+             ("--record", str(tmp_path / "a_file/frames")): "is a file, not a directory"}
+    for (option, path), why in cases.items():
+        assert main(["run", tree, option, path]) == 2
+        out, err = capsys.readouterr()
+        assert f"error: {option} {path}: cannot write the file: " in err and why in err and out == ""

@@ -66,6 +66,21 @@ class Lint:
         return f"{self.location}: warning: {self.message} [{self.rule}]"
 
 
+def document_element(path: str) -> str | None:
+    """The name of the file's document element (``root`` for a BehaviorTree.CPP file, v3
+    or v4, Groot's models files too; ``package`` for a ROS manifest, ``robot`` for a URDF,
+    ``launch``...), read without the rest of the file; None when the file is not XML up to
+    there, or cannot be read (then loading it reports why)."""
+    from lxml import etree
+
+    try:
+        for _, element in etree.iterparse(path, events=("start",), resolve_entities=False, no_network=True):
+            return etree.QName(element).localname
+    except (etree.XMLSyntaxError, OSError):
+        return None
+    return None
+
+
 def lint(tree: Tree, bound: BoundModel, system: System | None = None, max_states: int = 20_000,
          timeout_s: float = LINT_TIMEOUT_S) -> list[Lint]:
     """Every lint of the tree; reachability lints only when the model has <= max_states

@@ -24,7 +24,8 @@ from carve.errors import SourceLocation
 from carve.model.ir import Tree
 from carve.runtime.trace import Trace, render_text
 
-_SARIF_SCHEMA = "https://json.schemastore.org/sarif-2.1.0.json"
+#: The OASIS schema (errata 01) that tests/cli/sarif-schema-2.1.0.json vendors.
+_SARIF_SCHEMA = "https://docs.oasis-open.org/sarif/sarif/v2.1.0/errata01/os/schemas/sarif-schema-2.1.0.json"
 
 
 def passed(result: CheckResult, allow_bounded: bool = False) -> bool:
@@ -66,16 +67,24 @@ def to_text(results: Sequence[CheckResult], tree: Tree) -> str:
     return "\n".join(lines)
 
 
-def _artifact(location: SourceLocation) -> dict[str, Any]:
+def sarif_location(location: SourceLocation) -> dict[str, Any]:
+    """A SARIF location: the file and the line (and column, when known)."""
     region = {"startLine": max(location.line, 1)}
+    if location.column > 0:
+        region["startColumn"] = location.column
     return {"physicalLocation": {"artifactLocation": {"uri": location.file}, "region": region}}
 
 
 def _parse_line(text: str | None) -> SourceLocation | None:
-    if not text or ":" not in text:
+    """The location a trace records as ``file:line`` or ``file:line:column`` (a
+    :class:`SourceLocation` written out); None for text without a line."""
+    head, _, last = (text or "").rpartition(":")
+    if not head or not last.isdigit():
         return None
-    file, _, line = text.rpartition(":")
-    return SourceLocation(file, int(line)) if line.isdigit() else None
+    file, _, line = head.rpartition(":")
+    if file and line.isdigit():
+        return SourceLocation(file, int(line), int(last))
+    return SourceLocation(head, int(last))
 
 
 def _violation_location(result: CheckResult) -> SourceLocation:
@@ -98,7 +107,7 @@ def _code_flow(trace: Trace) -> dict[str, Any]:
             where = _parse_line(event.line)
             if where is None:
                 continue
-            entry = _artifact(where)
+            entry = sarif_location(where)
             entry["message"] = {"text": f"tick {step.tick}: {event}{loop}"}
             locations.append({"location": entry})
             loop = ""
@@ -113,13 +122,14 @@ def to_sarif(results: Sequence[CheckResult], lints: Sequence[Lint] = ()) -> dict
     rules += [{"id": f"lint/{rule}", "shortDescription": {"text": f"carve lint: {rule}"}} for rule in lint_rules]
     entries = []
     for index, result in enumerate(results):
+        # SARIF 2.1.0 3.27.10: a result whose kind is not "fail" has the level "none"
         level, kind = {Verdict.VIOLATED: ("error", "fail"), Verdict.PROVED: ("none", "pass"),
-                       Verdict.HOLDS_UP_TO: ("warning", "review"), Verdict.UNKNOWN: ("warning", "open")}[result.verdict]
+                       Verdict.HOLDS_UP_TO: ("none", "review"), Verdict.UNKNOWN: ("none", "open")}[result.verdict]
         entry: dict[str, Any] = {
             "ruleId": result.property.name, "ruleIndex": index, "level": level, "kind": kind,
             "message": {"text": summary_line(result)},
             "properties": {"verdict": result.label},
-            "locations": [_artifact(_violation_location(result) if result.verdict is Verdict.VIOLATED
+            "locations": [sarif_location(_violation_location(result) if result.verdict is Verdict.VIOLATED
                                     else result.property.location)],
         }
         if result.trace is not None and result.trace.steps:
@@ -127,23 +137,49 @@ def to_sarif(results: Sequence[CheckResult], lints: Sequence[Lint] = ()) -> dict
         entries.append(entry)
     for item in lints:
         entries.append({"ruleId": f"lint/{item.rule}", "ruleIndex": len(results) + lint_rules.index(item.rule),
-                        "level": "warning", "kind": "review", "message": {"text": item.message},
-                        "locations": [_artifact(item.location)]})
-    driver = {"name": "carve", "version": __version__, "informationUri": "https://github.com/carve-bt/carve",
-              "rules": rules}
+                        "level": "warning", "kind": "fail", "message": {"text": item.message},
+                        "locations": [sarif_location(item.location)]})
+    driver = {"name": "carve", "version": __version__, "rules": rules}
     return {"$schema": _SARIF_SCHEMA, "version": "2.1.0", "runs": [{"tool": {"driver": driver}, "results": entries}]}
 
 
 def to_junit(results: Sequence[CheckResult], tree: Tree, suite: str) -> str:
-    failures = sum(r.verdict is Verdict.VIOLATED for r in results)
-    errors = sum(r.verdict is Verdict.UNKNOWN for r in results)
-    skipped = sum(r.verdict is Verdict.HOLDS_UP_TO for r in results)
-    total = sum(r.seconds for r in results)
+    return to_junit_suites([(results, tree, suite, None)])
+
+
+def to_junit_suites(suites: Sequence[tuple[Sequence[CheckResult], Tree | None, str, str | None]]) -> str:
+    """One test suite per (results, tree, suite name, error); a suite with an error (a
+    tree that could not be loaded) has one test case that reports it."""
+    totals = [0, 0, 0, 0, 0.0]
+    body: list[str] = []
+    for results, tree, suite, error in suites:
+        counts = _junit_counts(results, error)
+        totals = [a + b for a, b in zip(totals, counts)]
+        body += _junit_suite(results, tree, suite, error, counts)
+    tests, failures, errors, skipped, total = totals
     out = ['<?xml version="1.0" encoding="UTF-8"?>',
-           f'<testsuites name="carve" tests="{len(results)}" failures="{failures}" errors="{errors}" '
-           f'skipped="{skipped}" time="{total:.3f}">',
-           f'  <testsuite name={quoteattr(suite)} tests="{len(results)}" failures="{failures}" errors="{errors}" '
+           f'<testsuites name="carve" tests="{tests}" failures="{failures}" errors="{errors}" '
+           f'skipped="{skipped}" time="{total:.3f}">', *body, "</testsuites>"]
+    return "\n".join(out) + "\n"
+
+
+def _junit_counts(results: Sequence[CheckResult], error: str | None) -> list[float]:
+    if error is not None:
+        return [1, 0, 1, 0, 0.0]
+    return [len(results), sum(r.verdict is Verdict.VIOLATED for r in results),
+            sum(r.verdict is Verdict.UNKNOWN for r in results), sum(r.verdict is Verdict.HOLDS_UP_TO for r in results),
+            sum(r.seconds for r in results)]
+
+
+def _junit_suite(results: Sequence[CheckResult], tree: Tree | None, suite: str, error: str | None,
+                 counts: list[float]) -> list[str]:
+    tests, failures, errors, skipped, total = counts
+    out = [f'  <testsuite name={quoteattr(suite)} tests="{tests}" failures="{failures}" errors="{errors}" '
            f'skipped="{skipped}" time="{total:.3f}">']
+    if error is not None:
+        out += [f'    <testcase classname={quoteattr(suite)} name="load">',
+                f'      <error type="BAD_INPUT" message={quoteattr(error.splitlines()[0])}>{escape(error)}</error>',
+                "    </testcase>"]
     for result in results:
         head = (f'    <testcase classname={quoteattr(suite)} name={quoteattr(result.property.name)} '
                 f'time="{result.seconds:.3f}"')
@@ -152,16 +188,16 @@ def to_junit(results: Sequence[CheckResult], tree: Tree, suite: str) -> str:
             out.append(head + "/>")
             continue
         out.append(head + ">")
-        body = escape(render_text(result.trace, tree)) if result.trace is not None else ""
+        text = escape(render_text(result.trace, tree)) if result.trace is not None else ""
         if result.verdict is Verdict.VIOLATED:
-            out.append(f'      <failure type="{result.label}" message={message}>{body}</failure>')
+            out.append(f'      <failure type="{result.label}" message={message}>{text}</failure>')
         elif result.verdict is Verdict.UNKNOWN:
             out.append(f'      <error type="UNKNOWN" message={message}/>')
         else:
             out.append(f"      <skipped message={message}/>")
         out.append("    </testcase>")
-    out += ["  </testsuite>", "</testsuites>"]
-    return "\n".join(out) + "\n"
+    out.append("  </testsuite>")
+    return out
 
 
 def to_sarif_text(results: Sequence[CheckResult], lints: Sequence[Lint] = ()) -> str:

@@ -137,6 +137,24 @@ def load_tree(path: str | os.PathLike[str], main_tree: str | None = None) -> Tre
     return _Expander(doc).expand(main_id)
 
 
+@dataclass(frozen=True, slots=True)
+class ModelsFile:
+    """A file of node models only (Groot's <TreeNodesModel> file): nothing to tick."""
+
+    models: tuple[str, ...]  # the node IDs it models
+    warnings: tuple[LoadWarning, ...]
+
+
+def load_models_file(path: str | os.PathLike[str]) -> ModelsFile | None:
+    """The models of a file that defines no <BehaviorTree> but models nodes, read and
+    checked as :func:`load_tree` reads them (for ``carve lint``); None for any other file."""
+    doc = _Document()
+    _read_file(Path(path), doc, include_stack=())
+    if doc.trees or not doc.models:
+        return None
+    return ModelsFile(tuple(doc.models), tuple(doc.warnings))
+
+
 def load_tree_string(text: str, filename: str = "<string>", main_tree: str | None = None) -> Tree:
     """Load a tree from XML text (includes resolve relative to the working directory)."""
     doc = _Document()

@@ -21,6 +21,7 @@ silently, are errors.
 
 from __future__ import annotations
 
+import functools
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -153,7 +154,10 @@ def load_yaml(path: str | os.PathLike[str]) -> YNode:
     return parse_yaml(_read(file, str(file)), str(file))
 
 
+@functools.lru_cache(maxsize=64)
 def parse_yaml(text: str, filename: str) -> YNode:
+    """The YAML ``text`` of ``filename`` as immutable nodes; kept by content, because
+    every tree of a run may include the same contracts files."""
     lines = text.splitlines()
     try:
         node = yaml.compose(text, Loader=yaml.SafeLoader)

@@ -88,6 +88,7 @@ from carve.skills.leaves import SkillLeaves
 from carve.skills.serve import ServeConfig, blackboard_spec, load_config, uses_robot
 
 if TYPE_CHECKING:
+    from carve.groot2.publisher import Groot2Publisher
     from carve.sim.record import Recorder
     from carve.sim.robot import MujocoRobot
 
@@ -126,6 +127,8 @@ class RunOptions:
     fault: str | None = None  # a fault of the MuJoCo world (carve.sim.faults.FAULTS)
     record: str | None = None  # video (.mp4, .gif) or a directory for PNG frames
     plot: str | None = None  # base path and skills timeline (.png); default with record: <record>.png
+    groot2_port: int | None = None  # publish the run over Groot2's protocol on this port and the next (carve.groot2)
+    groot2_linger_s: float = 0.0  # with groot2_port: keep serving the run's last state this long after it ends [s]
 
 
 @dataclass
@@ -211,6 +214,18 @@ class Run:
         if options.plot is not None and Path(options.plot).suffix.lower() not in (".png", ".svg", ".pdf"):
             raise CarveError(f"--plot {options.plot}: not an image file", expected="a .png, .svg or .pdf file",
                              found=Path(options.plot).suffix or "(no suffix)", choices=(".png", ".svg", ".pdf"))
+        if options.groot2_port is not None:
+            from carve.groot2 import zmq_missing
+
+            missing = zmq_missing()
+            if missing is not None:
+                raise CarveError(missing)
+            if not 0 < options.groot2_port < 65535:
+                raise CarveError("--groot2 PORT: Groot2Publisher binds PORT and PORT + 1",
+                                 expected="a port from 1 to 65534", found=str(options.groot2_port))
+        if options.groot2_linger_s < 0 or (options.groot2_linger_s and options.groot2_port is None):
+            raise CarveError("--groot2-linger-s keeps the --groot2 publisher up after the run",
+                             expected="a time >= 0 [s], with --groot2", found=str(options.groot2_linger_s))
         self.options = options
         self.out = out or sys.stdout
         self.err = err or sys.stderr
@@ -219,6 +234,7 @@ class Run:
         self.skills: LocalSkills | RemoteSkills | AttachedSkills | ScriptedSkills | None = None
         self.executor: Executor | None = None
         self.monitor: RunMonitor | None = None
+        self.groot2: Groot2Publisher | None = None  # with --groot2, from execute() on; closed on the way out
         self._failed = ""
 
     # -- inputs -----------------------------------------------------------------------------
@@ -301,6 +317,8 @@ class Run:
         return self
 
     def __exit__(self, *exc: object) -> None:
+        if self.groot2 is not None:
+            self.groot2.close()
         if self.skills is not None:
             self.skills.close()
 
@@ -326,6 +344,8 @@ class Run:
         """Runs the tree (the skills must be up: ``with run:``) and prints the summary."""
         assert self.skills is not None, "start the skills first: with run: run.execute()"
         options = self.options
+        if options.groot2_port is not None:  # an observer after the monitor: a tick is published once traced
+            self.observers.append(self._groot2(options.groot2_port))
         mode = self.mode
         tick_bound_ms = options.tick_bound_ms if options.tick_bound_ms is not None else options.period_ms
         settings = MonitorSettings(options.period_ms, mode, options.realtime, tick_bound_ms / 1000,
@@ -383,9 +403,23 @@ class Run:
         result = RunResult(summary, 0 if succeeded else 1, self.trace_path, list(monitor.steps), violations,
                            self._failed)
         self._print_summary(result)
+        if self.groot2 is not None and options.groot2_linger_s > 0:
+            print(f"groot2: serving the run's last state for {options.groot2_linger_s:g} s more (Ctrl-C ends it)",
+                  file=self.err, flush=True)
+            self.groot2.linger(options.groot2_linger_s)
         if recorder is not None:
             self._save_recording(recorder, result)
         return result
+
+    def _groot2(self, port: int) -> Groot2Publisher:
+        from carve.groot2.publisher import Groot2Publisher
+
+        self.groot2 = Groot2Publisher(self.tree, port)
+        note = "" if self.options.realtime else (": without --realtime the run may end in milliseconds; "
+                                                 "--realtime to watch it, --groot2-linger-s S to look at its end")
+        print(f"groot2: publishing the run on port {port} (and {port + 1}) for Groot2 or btview{note}",
+              file=self.err, flush=True)
+        return self.groot2
 
     def _recorder(self) -> Recorder | None:
         options = self.options
@@ -534,6 +568,8 @@ class _StopSignals:
                 raise Interrupted(reason)
             return
         executor.request_stop(reason)
+        if self.run.groot2 is not None:  # and --groot2-linger-s ends
+            self.run.groot2.stop_lingering()
 
     def __exit__(self, *exc: object) -> None:
         for signum, previous in self._previous.items():

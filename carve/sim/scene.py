@@ -11,6 +11,7 @@ Units: [m], [rad], [s], as in the MJCF.
 
 from __future__ import annotations
 
+import importlib.resources
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,8 +23,9 @@ from carve.errors import CarveError, SourceLocation
 from carve.skills.seed.services import ARMS
 from carve.skills.seed.world import SeedWorld
 
-#: The model shipped with carve: ``sim/kitchen.xml`` at the repository's root.
-DEFAULT_SCENE = Path(__file__).resolve().parents[2] / "sim" / "kitchen.xml"
+#: The model carve runs by default, package data (so an installed carve finds it): a copy of
+#: the repository's ``sim/kitchen.xml``, the example a user edits and passes with ``--scene``.
+DEFAULT_SCENE = Path(str(importlib.resources.files("carve.sim").joinpath("kitchen.xml")))
 
 #: The joints of one arm, shoulder to wrist, after the arm's prefix (``left_``).
 ARM_JOINTS = ("shoulder_pitch", "shoulder_yaw", "shoulder_roll", "elbow", "wrist_roll", "wrist_pitch")

@@ -515,7 +515,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """``carve skills serve CONFIG``: serve until SIGINT/SIGTERM. Exit code 2 on bad input."""
     parser = argparse.ArgumentParser(prog="carve skills serve",
                                      description="Run skill servers as separate processes, found by name.")
-    parser.add_argument("config", help="YAML file listing the servers (see carve/skills/serve.py)")
+    parser.add_argument("config", help="YAML file listing the servers: 'servers:' entries of name, class "
+                                                   "(module:Class) and args; optional nameserver, host, blackboard")
     parser.add_argument("--robot", default="mujoco", help="the robot that servers taking \"${robot}\" drive, run by "
                                                          "this process on the wall clock: mujoco (default) or kinematic")
     args = parser.parse_args(argv)

@@ -206,3 +206,36 @@ def test_an_ill_typed_formula_is_bad_input_at_its_yaml_column_before_any_solving
     lines = captured.err.splitlines()
     assert lines[0] == f"{props}:4:{column}: {message}"
     assert lines[1] == f"        {formula}" and lines[2] == " " * (4 + column - 1) + "^"
+
+
+def test_verify_help_lists_every_exit_code(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        main(["verify", "--help"])
+    epilog = capsys.readouterr().out.split("exit codes:")[1]
+    codes = [line.split()[0] for line in epilog.splitlines() if line.strip() and line.split()[0].isdigit()]
+    assert codes == ["0", "1", "2", "3"]
+    assert "violated" in epilog and "bad input" in epilog and "UNKNOWN" in epilog and "--allow-bounded" in epilog
+
+
+def test_quiet_prints_only_the_verdict_lines_and_the_summary(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["verify", *UNSAFE, "--quiet"]) == 1
+    out, err = capsys.readouterr()
+    *verdicts, summary = out.strip().splitlines()
+    assert [line.split()[:2] for line in verdicts] == [
+        ["VIOLATED", "resource_exclusion"], ["VIOLATED", "one_grasp_at_a_time"], ["PROVED", "contract_preconditions"]]
+    assert "3 properties" in summary and "2 violated" in summary
+    assert err == ""
+
+
+def test_an_output_that_cannot_be_written_is_refused_before_anything_is_verified(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    missing = tmp_path / "no_such_dir" / "report.sarif"
+    assert main(["verify", *SAFE, "--format", "sarif", "--output", str(missing)]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and "semantics" not in err  # refused before the tree is even loaded
+    assert f"error: --output {missing}: cannot write the file: the directory {missing.parent} does not exist" in err
+    assert main(["verify", *SAFE, "--trace-out", str(tmp_path)]) == 2
+    assert f"--trace-out {tmp_path}: cannot write the file: it is a directory" in capsys.readouterr().err
+    monkeypatch.setattr("carve.cli.os.access", lambda path, mode: False)  # as a user without the right (not root)
+    assert main(["verify", *SAFE, "--output", str(tmp_path / "report.txt")]) == 2
+    assert f"the directory {tmp_path} is not writable" in capsys.readouterr().err

@@ -1,7 +1,7 @@
 # Expected verdict: resource_exclusion is VIOLATED (grasp_a and grasp_b both hold
 # right_arm in the first tick of the Parallel).
 description: Two grasps with the same arm at once.
-contracts: [../../carve/skills/contracts/seed.yaml]
+contracts: [carve:skills/contracts/seed.yaml]
 
 properties:
   - name: resource_exclusion
