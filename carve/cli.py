@@ -283,10 +283,51 @@ def _run(args: argparse.Namespace) -> int:
         record=args.record, plot=args.plot, groot2_port=args.groot2, groot2_linger_s=args.groot2_linger_s))
 
 
+def _monitor(args: argparse.Namespace) -> int:
+    from carve.monitor.session import MonitorOptions, monitor_command
+
+    _check_output("--trace-out", args.trace_out)
+    return monitor_command(MonitorOptions(
+        args.address, args.tree, args.properties, period_ms=args.period_ms, gap_ms=args.gap_ms, poll_ms=args.poll_ms,
+        duration_s=args.duration_s, trace_out=args.trace_out, on_violation=args.on_violation, exactly=args.exactly,
+        semantics=args.semantics, enums=tuple(args.enum), timeout_s=args.timeout, quiet=args.quiet))
+
+
+_MONITOR_EXIT_CODES = """\
+exit codes:
+  0  no monitor violated, and the executor's ticks followed to the end (the root finished,
+     the executor halted the tree, --duration-s, Ctrl-C)
+  1  some monitor violated (whatever --on-violation says)
+  2  bad input: a file that does not load, the executor's tree differs from TREE.xml (the
+     first differing uid is shown), no Groot2 publisher answers at the address
+  3  no monitor violated in the ticks followed, but the stream could not be followed to the
+     end: transitions lost, a tick carve's model of BT.CPP does not reproduce, the executor
+     stopped answering"""
+
+
 def _show(args: argparse.Namespace) -> int:
     from carve.model.outline import outline
 
     print(outline(_load(args.tree, args.semantics)))
+    return 0
+
+
+def _nodes_export(args: argparse.Namespace) -> int:
+    from carve.model.contracts_yaml import load_contracts, resolve_path
+    from carve.model.nodes_model_export import contract_models, library_models, models_xml
+
+    _check_output("--output", args.output)
+    version = int(args.semantics)
+    contracts = load_contracts(*(resolve_path(path, None) for path in args.contracts))
+    models = library_models(version, args.include_builtin) + contract_models(contracts)
+    text = models_xml(models, version)
+    if args.output is None:
+        sys.stdout.write(text)
+        return 0
+    with open(args.output, "w", encoding="utf-8") as out:
+        out.write(text)
+    print(f"{args.output}: the models of {len({m.id for m in models})} node types (BTCPP_format {version})",
+          file=sys.stderr)
     return 0
 
 
@@ -476,7 +517,40 @@ def build_parser() -> argparse.ArgumentParser:
                           "ends it early)")
     run.set_defaults(run=_run)
 
-    for command in (tick, lint, verify, replay, run):
+    monitor = _command(commands, "monitor", "attach to a running BT.CPP 4 executor (its Groot2Publisher) and "
+                                            "monitor its tree's contracts and properties live", _MONITOR_EXIT_CODES)
+    monitor.add_argument("address", metavar="groot2://HOST:PORT",
+                         help="the executor's Groot2Publisher (ZeroMQ REQ/REP; the port defaults to 1667)")
+    monitor.add_argument("tree", help="the BehaviorTree.CPP XML file the executor runs (checked against its "
+                                      "FULLTREE answer, node by node)")
+    monitor.add_argument("properties", help="properties YAML file (it names the contracts it uses)")
+    monitor.add_argument("--period-ms", type=_positive_ms, default=100,
+                         help="the executor's tick period in [ms] (default 100): the ticks that change no status "
+                              "leave no transition and are counted from the time between the others")
+    monitor.add_argument("--gap-ms", type=float,
+                         help="transitions more than this far apart in [ms] are in different ticks (default: half "
+                              "the period)")
+    monitor.add_argument("--poll-ms", type=float, default=5.0,
+                         help="how often the transitions (and blackboard) are asked for in [ms] (default 5; the "
+                              "publisher keeps at most 1,000 transitions between two polls)")
+    monitor.add_argument("--duration-s", type=float, help="stop monitoring after S seconds (default: until the "
+                                                          "root finishes, the tree is halted, or Ctrl-C)")
+    monitor.add_argument("--trace-out", help="the trace, JSON lines, replayable with carve replay (default: <tree "
+                                             "stem>.monitor.jsonl)")
+    monitor.add_argument("--on-violation", default="log", choices=("log", "stop"),
+                         help="on a violated monitor: log it and go on (default), or stop monitoring (the executor "
+                              "goes on: carve cannot halt its tree)")
+    monitor.add_argument("--exactly", action="store_true",
+                         help="the executor ticks with tickExactlyOnce instead of tickOnce")
+    monitor.add_argument("--semantics", choices=("4",), help="the BT.CPP whose tick semantics the tree gets: 4 "
+                                                             "(BT.CPP 4.10; Groot2Publisher is BT.CPP 4's)")
+    monitor.add_argument("--timeout", type=float, default=1.0,
+                         help="time limit of every request in [s] (default 1; 3 in a row unanswered: the executor "
+                              "is gone)")
+    monitor.add_argument("--quiet", action="store_true", help="no line per tick, only violations and the summary")
+    monitor.set_defaults(run=_monitor)
+
+    for command in (tick, lint, verify, replay, run, monitor):
         command.add_argument("--enum", action="append", default=[], metavar="NAME=VALUE",
                              help="a scripting enum value, as BT.CPP's registerScriptingEnum (repeatable)")
 
@@ -484,6 +558,25 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("tree", help="BehaviorTree.CPP XML file")
     show.add_argument("--semantics", choices=("3", "4"), help=_SEMANTICS_HELP)
     show.set_defaults(run=_show)
+
+    nodes = _command(commands, "nodes", "the node types carve knows: 'carve nodes export' writes them for Groot2")
+    node_actions = nodes.add_subparsers(dest="action", required=True, metavar="ACTION",
+                                        help="one of these ('carve nodes ACTION --help' for its own):")
+    export = _command(node_actions, "export", "write the node types carve knows as a TreeNodesModel file (Groot2's "
+                                              "palette): Nav2's nodes and the leaves of the contracts files, with "
+                                              "their ports and descriptions")
+    export.add_argument("--contracts", nargs="+", action="extend", default=[], metavar="FILE",
+                        help="contracts files (YAML) whose leaves to add, each an Action or Condition whose input "
+                             "ports are the $port references of its contract (repeatable; carve:PATH is a file of "
+                             "the installed carve, e.g. carve:skills/contracts/seed.yaml)")
+    export.add_argument("--semantics", choices=("3", "4"), default="4",
+                        help="the BT.CPP the file is for: 4 (BT.CPP 4.10, BTCPP_format=\"4\", the default) or 3 "
+                             "(BT.CPP 3.8): which built-in nodes there are and how their ports are spelt")
+    export.add_argument("--include-builtin", action="store_true",
+                        help="also write BT.CPP's own nodes (Sequence, Fallback, Repeat, ...), which BT.CPP's "
+                             "writeTreeNodesModelXML leaves out unless asked, as Groot2 knows them already")
+    export.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of standard output")
+    export.set_defaults(run=_nodes_export)
     return parser
 
 

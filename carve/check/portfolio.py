@@ -426,6 +426,20 @@ def check(tree: Tree, bound: BoundModel, prop: Property, engine: str = "auto", t
     if engine not in ENGINES:
         raise CarveError(f"unknown engine '{engine}'", choices=ENGINES)
     started = time.monotonic()
+    try:
+        return _decide(tree, bound, prop, engine, timeout_s, mode, period_ms, max_depth, explicit, started)
+    except (z3.Z3Exception, MemoryError, RecursionError) as error:
+        # a solver or a translation that ran out of memory has decided nothing: UNKNOWN, never a crash
+        # whose exit code reads as a verdict
+        value = getattr(error, "value", None)  # z3's message, as bytes
+        detail = value.decode(errors="replace") if isinstance(value, bytes) else str(error) or type(error).__name__
+        return CheckResult(prop, Verdict.UNKNOWN, engine, None, None, f"the engines failed: {detail}",
+                           time.monotonic() - started, None)
+
+
+def _decide(tree: Tree, bound: BoundModel, prop: Property, engine: str, timeout_s: float | None,
+            mode: TickMode | None, period_ms: int, max_depth: int | None, explicit: bool,
+            started: float) -> CheckResult:
     work = _Check(tree, bound, prop, mode, period_ms, Deadline(timeout_s), started)
     unbounded = refusal(tree, bound, prop)  # no engine can saturate `tick` for it
     if unbounded is not None:

@@ -179,8 +179,10 @@ class Engine:
                         break
                     m.wake_up = False
                     if len(passes) >= self.max_passes:
-                        raise EndlessTick(f"this tick never returns: tickOnce re-ticked the tree {self.max_passes} "
-                                          "times on its wake-up signal (BT.CPP would loop in it forever)",
+                        raise EndlessTick(f"this tick does not return: tickOnce re-ticked the tree {self.max_passes} "
+                                          "times on its wake-up signal, the most carve allows in one tick "
+                                          "(BT.CPP goes on until the tree stops re-ticking itself, forever if it "
+                                          "never does)",
                                           root.node.location,
                                           expected="a tree that stops re-ticking itself (e.g. no Repeat or "
                                                    "RetryUntilSuccessful of -1 over a child that finishes at once)")

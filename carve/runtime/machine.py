@@ -148,8 +148,9 @@ class Machine:
             nonlocal iterations
             iterations += 1
             if iterations >= limit:
-                raise EndlessTick(f"this tick never returns: {node.name} went round its loop {limit} times in "
-                                  "one tick (BT.CPP 3.8 would loop in it forever)", node.location,
+                raise EndlessTick(f"this tick does not return: {node.name} went round its loop {limit} times in "
+                                  "one tick, the most carve allows (BT.CPP 3.8 goes on until the loop ends, "
+                                  "forever if it never does)", node.location,
                                   expected="a loop whose child stops finishing at once (e.g. no Repeat or "
                                            "RetryUntilSuccessful of -1 over a child that finishes at once)")
 

@@ -88,7 +88,7 @@ def test_repeat_forever_over_a_synchronous_child_is_reported_instead_of_hanging(
 
     from carve.runtime.machine import EndlessTick
 
-    with pytest.raises(EndlessTick, match="this tick never returns: tickOnce re-ticked the tree 10000 times"):
+    with pytest.raises(EndlessTick, match="this tick does not return: tickOnce re-ticked the tree 10000 times"):
         trace('<Repeat num_cycles="-1"><A name="a"/></Repeat>', "default: S", 1)
 
 

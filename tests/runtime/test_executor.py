@@ -118,6 +118,6 @@ def test_a_tick_that_never_returns_is_reported_and_leaves_nothing_running() -> N
             'num_attempts="-1"><A name="grasp"/></RetryUntilSuccessful></Parallel></Sequence>')
     executor = Executor(tree(body), ScriptedLeaves(parse_script_text("wait: S\nmove: R *\ngrasp: F *")),
                         observers=[recorder])
-    with pytest.raises(EndlessTick, match="this tick never returns: tickOnce re-ticked the tree"):
+    with pytest.raises(EndlessTick, match="this tick does not return: tickOnce re-ticked the tree"):
         executor.run()
     assert recorder.halts == ["move:H"]
