@@ -373,7 +373,8 @@ exit codes:
   1  some property violated (a reachable one: unreachable)
   2  bad input: a file, option or value carve cannot use, or a tree that cannot be loaded
   3  none violated, but some undecided: UNKNOWN (a timeout or a solver's unknown is never
-     a pass), or HOLDS UP TO K TICKS (no proof) without --allow-bounded"""
+     a pass), or HOLDS UP TO K TICKS (no proof) without --allow-bounded
+  4  carve itself failed (a bug; the message says so): nothing was decided"""
 
 
 def _command(commands: argparse._SubParsersAction[argparse.ArgumentParser], name: str, summary: str,
@@ -594,9 +595,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     except OSError as exc:  # a file that went away or could not be written mid-way: bad input, no traceback
         if exc.filename is None:
-            raise
+            return _internal_error(exc)
         print(CarveError(f"cannot use {exc.filename}: {exc.strerror}"), file=sys.stderr)
         return 2
+    except Exception as exc:  # a bug of carve's: an exit code of its own, never one that reads as a verdict
+        return _internal_error(exc)
+
+
+#: The exit code of a failure of carve itself (not of the input, not a verdict).
+INTERNAL_ERROR = 4
+
+
+def _internal_error(exc: BaseException) -> int:
+    import traceback
+
+    traceback.print_exception(exc, file=sys.stderr)
+    print(f"carve: internal error ({type(exc).__name__}): a bug in carve, not in the input; nothing was decided. "
+          f"Please report it with the command and its files. Exit code {INTERNAL_ERROR}.", file=sys.stderr)
+    return INTERNAL_ERROR
 
 
 if __name__ == "__main__":

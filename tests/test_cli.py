@@ -180,3 +180,17 @@ def test_run_refuses_an_output_it_cannot_write_before_it_starts(
         assert main(["run", tree, option, path]) == 2
         out, err = capsys.readouterr()
         assert f"error: {option} {path}: cannot write the file: " in err and why in err and out == ""
+
+
+def test_a_bug_in_carve_exits_4_with_the_traceback_never_1_which_reads_as_violated(
+        capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    import carve.batch.session
+
+    def broken(*_: object, **__: object) -> None:
+        raise ZeroDivisionError("a slip")
+
+    monkeypatch.setattr(carve.batch.session, "verify_all", broken)
+    assert main(["verify", str(ROOT / "trees/fetch_bottle.xml"), str(ROOT / "properties/fetch_bottle.yaml")]) == 4
+    err = capsys.readouterr().err
+    assert "Traceback" in err and "ZeroDivisionError: a slip" in err
+    assert "internal error (ZeroDivisionError): a bug in carve, not in the input; nothing was decided" in err
