@@ -21,6 +21,7 @@ import numpy as np
 from carve.errors import CarveError, SourceLocation
 from carve.runtime.trace import TraceStep
 from carve.sim.robot import MujocoRobot
+from carve.sim.timeline import skill_bars, verdict_marks, world_spans
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
 WIDTH, HEIGHT = 480, 360
@@ -107,23 +108,6 @@ class Recorder:
         self._renderer = self._head = None
 
 
-def timeline(steps: Sequence[TraceStep]) -> list[tuple[str, int, int, str]]:
-    """(leaf, first tick, last tick, how it ended: S F H or R) for every run of a leaf, in order."""
-    runs: list[tuple[str, int, int, str]] = []
-    open_runs: dict[str, int] = {}
-    for step in steps:
-        for event in step.events:
-            start = open_runs.get(event.name, step.tick)
-            if event.outcome == "R":
-                open_runs.setdefault(event.name, step.tick)
-            else:
-                open_runs.pop(event.name, None)
-                runs.append((event.name, start, step.tick, event.outcome))
-    last = steps[-1].tick if steps else 0
-    runs.extend((name, start, last, "R") for name, start in open_runs.items())
-    return sorted(runs, key=lambda run: (run[1], run[2]))
-
-
 def plot_run(path: str, robot: MujocoRobot, poses: Sequence[tuple[float, float, float]],
              steps: Sequence[TraceStep], period_s: float, title: str) -> str:
     """The base's path (left) and the leaves' timeline (right), as an image at ``path``."""
@@ -133,7 +117,7 @@ def plot_run(path: str, robot: MujocoRobot, poses: Sequence[tuple[float, float, 
     import matplotlib.pyplot as plt
     from matplotlib.patches import Rectangle
 
-    fig, (plan, times) = plt.subplots(1, 2, figsize=(12, 4.5), gridspec_kw={"width_ratios": [1, 1.6]})
+    fig, (plan, times) = plt.subplots(1, 2, figsize=(13, 5), gridspec_kw={"width_ratios": [1, 1.8]})
     model = robot.scene.model
     for name in ("counter", "table_top", "obstacle"):
         geom = model.geom(name)
@@ -160,20 +144,7 @@ def plot_run(path: str, robot: MujocoRobot, poses: Sequence[tuple[float, float, 
     plan.set_title("base path (map frame)")
     plan.set_xlim(-1.0, 1.2)
     plan.set_ylim(-1.0, 1.4)
-    colors = {"S": "tab:green", "F": "tab:red", "H": "tab:gray", "R": "tab:blue"}
-    runs = timeline(steps)
-    names: list[str] = []
-    for name, *_ in runs:
-        if name not in names:
-            names.append(name)
-    for name, first, last, outcome in runs:
-        row = names.index(name)
-        times.barh(row, (last - first + 1) * period_s, left=(first - 1) * period_s, color=colors[outcome],
-                   edgecolor="black", linewidth=0.5)
-    times.set_yticks(range(len(names)), names)
-    times.invert_yaxis()
-    times.set_xlabel("simulated time [s]")
-    times.set_title("skills: running, then S (green) / F (red) / halted (grey)")
+    _draw_timeline(times, steps, period_s)
     fig.suptitle(title)
     fig.tight_layout()
     try:
@@ -183,3 +154,51 @@ def plot_run(path: str, robot: MujocoRobot, poses: Sequence[tuple[float, float, 
     finally:
         plt.close(fig)
     return path
+
+
+_OUTCOME_COLORS = {"S": "tab:green", "F": "tab:red", "H": "tab:gray", "R": "tab:blue"}
+_OUTCOME_NAMES = {"S": "running, then SUCCESS", "F": "running, then FAILURE", "H": "running, then halted",
+                  "R": "still running at the end"}
+
+
+def _draw_timeline(axes: Any, steps: Sequence[TraceStep], period_s: float) -> None:
+    """The monitors' verdicts (a violation also as a line across), the skills (a bar per
+    run, ending in the tick it ended), then the world values that change (the grippers'
+    and the base's state), with a legend."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    bars, spans, marks = skill_bars(steps), world_spans(steps), verdict_marks(steps)
+    # the monitors have the first row: one marker per property, at the tick its verdict was reached
+    rows = (["monitors"] if marks else []) + list(dict.fromkeys([bar.name for bar in bars] +
+                                                                [f"{span.name} =" for span in spans]))
+    for bar in bars:
+        left, width = bar.span_s(period_s)
+        axes.barh(rows.index(bar.name), width, left=left, color=_OUTCOME_COLORS[bar.outcome], edgecolor="black",
+                  linewidth=0.5)
+    for span in spans:
+        row = rows.index(f"{span.name} =")
+        left, width = (span.first_tick - 1) * period_s, (span.end_tick - span.first_tick) * period_s
+        axes.barh(row, width, left=left, color="white", edgecolor="0.4", linewidth=0.5)
+        axes.text(left + width / 2, row, str(span.value), ha="center", va="center", fontsize=7, clip_on=True)
+    handles: list[Any] = [Patch(color=_OUTCOME_COLORS[k], label=_OUTCOME_NAMES[k]) for k in _OUTCOME_COLORS
+                          if any(bar.outcome == k for bar in bars)]
+    for mark in marks:
+        at_s, color = (mark.tick - 1) * period_s, "tab:red" if mark.state == "violated" else "tab:green"
+        axes.plot([at_s], [0], marker="v" if mark.state == "violated" else "o", color=color, markersize=6,
+                  linestyle="none")
+        if mark.state == "violated":
+            axes.axvline(at_s, color=color, linestyle="--", linewidth=1)
+            axes.annotate(mark.property, (at_s, 0), textcoords="offset points", xytext=(5, -3), fontsize=7,
+                          color=color)
+    for state, marker, color in (("violated", "v", "tab:red"), ("satisfied", "o", "tab:green")):
+        if any(mark.state == state for mark in marks):
+            handles.append(Line2D([], [], marker=marker, color=color, linestyle="none",
+                                  label=f"a property {state} (monitor)"))
+    axes.set_yticks(range(len(rows)), rows)
+    axes.set_ylim(len(rows) - 0.5, -0.5)
+    axes.set_xlabel("simulated time [s]")
+    axes.set_title("skills, world values and the monitors' verdicts")
+    if handles:
+        axes.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3, fontsize=7,
+                    frameon=False)
