@@ -37,10 +37,11 @@ from carve.model.world import Kind
 from carve.runtime.machine import TickMode
 from carve.runtime.status import FAILURE, IDLE, RUNNING, SUCCESS
 from carve.translate import budget
-from carve.translate.exprs import SNum, from_domain, to_term
+from carve.translate.exprs import SNum, Unsupported, from_domain, to_term
+from carve.translate.nodes import nav2
 from carve.translate.nodes.sequences import SEQUENCES
 from carve.translate.nodes.timers import TIMERS
-from carve.translate.semantics import Unrolling
+from carve.translate.semantics import MAX_COUNTER_VALUES, Unrolling
 from carve.translate.terms import FALSE, TRUE, Fin, and_, is_false, ite_int, not_, or_
 from carve.translate.ts import Event, TransitionSystem, Var
 
@@ -139,6 +140,9 @@ class Builder:
             self.consts[name] = constant
             self.constants.add(name)
             return constant
+        if kind == "int" and hi - lo + 1 > MAX_COUNTER_VALUES:
+            raise Unsupported(f"the state variable {name} of {hi - lo + 1} values, more than the "
+                              f"{MAX_COUNTER_VALUES} the symbolic engines encode (the explicit engine decides it)")
         var = Var(name, kind, lo, hi, values)
         self.state.append(var)
         const = var.const()
@@ -298,6 +302,7 @@ class Builder:
             rem = u.mem(node.uid, "rem")
             f.mem[node.uid]["rem"] = Fin.ite(armed.is_(True), rem.map(lambda r: max(int(r) - 1, 0)),  # type: ignore[call-overload]
                                              Fin.const(0))
+        nav2.after_tick(u)  # RateController's count of ticks; IDLE decorators' memory cleared
         # canonical run counters: 0 unless RUNNING
         for uid in u.run_caps:
             f.runs[uid] = Fin.ite(f.status[uid].is_(RUNNING), f.runs[uid], Fin.const(0))

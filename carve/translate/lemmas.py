@@ -117,6 +117,15 @@ def candidates(tree: Tree, consts: Mapping[str, z3.ExprRef],
         failed = mem(node, "failed")
         if failed is not None:  # RoundRobin keeps its failures only while a child runs
             implies(failed > 0, running(node))
+        if node.id in ("RateController", "SingleTrigger", "GoalUpdatedController"):
+            # Nav2's decorators: memory cleared while IDLE; SingleTrigger has not fired while its child runs
+            for field in ("waited", "fired", "goal", "goals"):
+                value = mem(node, field)
+                if value is not None:
+                    implies(idle(node), not_(value) if isinstance(value, z3.BoolRef) else value == 0)
+            fired = mem(node, "fired")
+            if isinstance(fired, z3.BoolRef):
+                implies(running(kids[0]), not_(fired))
         count = mem(node, "count")
         if count is not None:
             implies(idle(node), count == 0)

@@ -46,7 +46,7 @@ from carve.translate.terms import FALSE, TRUE, Fin, and_, is_false, is_true, ite
 STATUS_VALUES = (IDLE, RUNNING, SUCCESS, FAILURE)
 DECORATORS = {"Inverter", "ForceSuccess", "ForceFailure", "Repeat", "RetryUntilSuccessful", "KeepRunningUntilFailure",
               "RunOnce", "Precondition", "BlackboardCheckInt", "BlackboardCheckDouble", "BlackboardCheckString",
-              "BlackboardCheckBool", "SubTree", "Timeout", "Delay"}
+              "BlackboardCheckBool", "SubTree", "Timeout", "Delay"} | nav2.DECORATORS
 CONTROLS = set(SEQUENCES) | set(REACTIVE) | {"Parallel", "ParallelAll", "IfThenElse", "WhileDoElse", "TryCatch"} | {
     f"Switch{n}" for n in range(2, 7)}
 
@@ -99,6 +99,12 @@ class Frame:
     @property
     def pre_violation(self) -> z3.BoolRef:
         return or_(*self.violations.values())
+
+
+#: The most values a node's or a leaf's counter may take in the translation: a counter is a
+#: finite enumeration there, and a Repeat of 9,999,999 cycles or a Sleep of a day would
+#: exhaust memory (and the time limit: translating is not interruptible) before any query.
+MAX_COUNTER_VALUES = 1024
 
 
 @dataclass(frozen=True)
@@ -239,6 +245,18 @@ class Unrolling:
             elif kind == "RoundRobin":
                 # the turn moves on every completion; the failures are kept only while a child runs
                 f = [("idx", "int", 0, n - 1), ("failed", "int", 0, n - 1 if self.may_run(node) else 0)]
+            elif kind == "RateController":
+                # root ticks since the period started, up to its length
+                f = [("waited", "int", 0, nav2.rate_due(self, node) or 0)]
+            elif kind == "SingleTrigger":
+                f = [("fired", "bool", 0, 1)]
+            elif kind == "GoalUpdatedController":
+                f = nav2.goal_fields(self, node)
+            for name, _, lo, hi in f:
+                if hi - lo + 1 > MAX_COUNTER_VALUES:
+                    raise self.fail(f"{kind} keeps a count '{name}' of {hi - lo + 1} values, more than the "
+                                    f"{MAX_COUNTER_VALUES} the symbolic engines encode (the explicit engine "
+                                    "decides it; a longer --period-ms makes a timer count fewer ticks)", node)
             if f:
                 fields[node.uid] = tuple(f)
         return Layout(fields)
@@ -277,6 +295,8 @@ class Unrolling:
                 result = node.category is not Category.CONDITION
         elif kind in self.sequences:
             result = some or (self.sequences[kind].yields and len(node.children) >= 2)
+        elif kind in ("RateController", "GoalUpdatedController"):
+            result = True  # they wait RUNNING, not ticking a child that completed
         elif kind in ("ParallelAll", "IfThenElse", "WhileDoElse", "TryCatch", "Inverter", "ForceSuccess",
                       "ForceFailure", "SubTree", "RunOnce", "Timeout") or kind in REACTIVE or kind in nav2.TICKS or \
                 (kind.startswith("Switch") and kind in CONTROLS):

@@ -65,12 +65,10 @@ def test_a_rate_controller_fires_again_after_its_period_so_replanning_while_foll
                  "--trace-out", str(trace), "--timeout", "20"])
     out = capsys.readouterr().out
     assert "PROVED" not in out
-    if engine in ("auto", "explicit"):
-        assert code == 1 and "VIOLATED   never_plans_while_following at tick 12" in out
-        assert main(["replay", str(trace)]) == 0  # replay confirms what the trace claims
-        assert "'never_plans_while_following' is violated at tick 12" in capsys.readouterr().out
-    else:  # the symbolic engines do not translate Nav2's nodes yet: unknown, never a pass
-        assert code == 3 and "UNKNOWN" in out
+    # every engine, the symbolic ones counting the period in ticks (translate/nodes/nav2.py)
+    assert code == 1 and "VIOLATED   never_plans_while_following at tick 12" in out
+    assert main(["replay", str(trace)]) == 0  # replay confirms what the trace claims
+    assert "'never_plans_while_following' is violated at tick 12" in capsys.readouterr().out
 
 
 def test_a_faster_rate_controller_fires_after_its_own_period_in_whole_ticks(

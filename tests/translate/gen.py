@@ -9,9 +9,13 @@ With ``v3`` the trees are BT.CPP 3 files (no ``BTCPP_format``, ticked with BT.CP
 semantics): only the node types 3.8 has (SequenceStar, BlackboardCheckBool, Parallel's
 thresholds, SubTree with ``__shared_blackboard``), and no scripts.
 
-With ``nav2`` (BT.CPP 4 trees only) the root and about half of the other control nodes
-are Nav2's: PipelineSequence, RecoveryNode (``number_of_retries`` 0..2 or the default)
-and RoundRobin; nodes get scripts twice as often.
+With ``nav2`` (BT.CPP 4 trees only) the root and about half of the other inner nodes
+are Nav2's: PipelineSequence, RecoveryNode (``number_of_retries`` 0..2 or the default),
+RoundRobin, RateController (``hz`` a literal), SingleTrigger, GoalUpdatedController and
+GoalUpdater; nodes get scripts twice as often. Their world also has the root entry
+``goal`` (enum a, b, c, as ``loc``), which the environment may change every tick, and,
+in half of the cases, ``goal_update`` (the same), set by the environment too, that
+GoalUpdater then passes on instead of its input.
 """
 
 from __future__ import annotations
@@ -38,12 +42,27 @@ SEQUENCES = ("Sequence", "SequenceWithMemory", "AsyncSequence", "Fallback", "Asy
 DECORATORS = ("Inverter", "ForceSuccess", "ForceFailure", "KeepRunningUntilFailure")
 SEQUENCES_V3 = ("Sequence", "SequenceStar", "Fallback", "ReactiveSequence", "ReactiveFallback")
 NAV2_CONTROLS = ("PipelineSequence", "RecoveryNode", "RoundRobin")
+NAV2_DECORATORS = ("RateController", "SingleTrigger", "GoalUpdatedController", "GoalUpdater")
+#: RateController's rates at the default period of 100 ms: 1, 2 and 4 ticks (10 Hz is
+#: the default), never (0 Hz), every tick (a negative rate).
+RATES = ("", ' hz="5"', ' hz="3"', ' hz="0"', ' hz="-1"')
+#: GoalUpdater's (input_goal, output_goal).
+GOAL_PORTS = (("{goal}", "{goal}"), ("{goal}", "{loc}"), ("{loc}", "{goal}"))
 
 
-def world_variables() -> list[Variable]:
+def world_variables(goals: bool = False, topic: bool = False) -> list[Variable]:
+    """The fixed world; with ``goals`` the entry ``goal``, with ``topic`` also ``goal_update``."""
     return [boolean("b1", False, True, blackboard=True), boolean("b2", blackboard=True),
             integer("n", 0, 3, 0, 2, blackboard=True), _board_enum("loc", ["a", "b", "c"]),
-            boolean("w"), integer("k", 0, 2), enum("room", ["hall", "lab"])]
+            boolean("w"), integer("k", 0, 2), enum("room", ["hall", "lab"])] + (
+        [_board_enum("goal", ["a", "b", "c"])] if goals else []) + (
+        [_board_enum("goal_update", ["a", "b", "c"])] if topic else [])
+
+
+def goal_updates(topic: bool) -> list[EnvironmentUpdate]:
+    """A new goal may come at every tick (and a newer one on the topic)."""
+    return [update("new_goal", None, [("goal", "any_of('a', 'b')")], always=False)] + (
+        [update("topic", None, [("goal_update", "any_of('b', 'c')")], always=False)] if topic else [])
 
 
 def _board_enum(name: str, names: list[str]) -> Variable:
@@ -106,7 +125,7 @@ def cases(draw: st.DrawFn, max_leaves: int = 6, errors: bool = False, timers: bo
         if depth >= 3 or len(leaves) >= max_leaves or (depth > 0 and draw(st.integers(0, 3)) == 0):
             return leaf()
         if nav2 and not v3 and (depth == 0 or draw(st.booleans())):
-            kind = draw(st.sampled_from(NAV2_CONTROLS))
+            kind = draw(st.sampled_from(NAV2_CONTROLS + NAV2_DECORATORS))
         elif v3:
             kind = draw(st.sampled_from(SEQUENCES_V3 + DECORATORS + (
                 "Parallel", "IfThenElse", "WhileDoElse", "Switch2", "Repeat", "RetryUntilSuccessful",
@@ -124,6 +143,12 @@ def cases(draw: st.DrawFn, max_leaves: int = 6, errors: bool = False, timers: bo
                                             ' number_of_retries="2"']))
             body = node(depth + 1) + node(depth + 1)
             return f"<RecoveryNode{retries}{attrs}>{body}</RecoveryNode>"
+        if kind == "RateController":
+            return f"<RateController{draw(st.sampled_from(RATES))}{attrs}>{node(depth + 1)}</RateController>"
+        if kind == "GoalUpdater":
+            source, target = draw(st.sampled_from(GOAL_PORTS))
+            return (f'<GoalUpdater input_goal="{source}" output_goal="{target}"{attrs}>{node(depth + 1)}'
+                    "</GoalUpdater>")
         if kind in ("Parallel", "ParallelAll"):
             count = draw(st.integers(1, 3))
             body = "".join(node(depth + 1) for _ in range(count))
@@ -172,8 +197,10 @@ def cases(draw: st.DrawFn, max_leaves: int = 6, errors: bool = False, timers: bo
             body = node(depth + 1)
             subtrees[index] = f'<BehaviorTree ID="{sub_id}">{body}</BehaviorTree>'
             # a v3 SubTree remaps internal="external" without braces (SubTreePlus takes "{key}")
+            # (Nav2's: the goal too, which GoalUpdater may write)
             remap = draw(st.sampled_from(['__shared_blackboard="true"', 'b1="b1" b2="b2" n="n" loc="loc"']
-                                         if v3 else ['_autoremap="true"', 'b1="{b1}" b2="{b2}" n="{n}" loc="{loc}"']))
+                                         if v3 else ['_autoremap="true"', 'b1="{b1}" b2="{b2}" n="{n}" loc="{loc}"'
+                                                     + (' goal="{goal}"' if nav2 else '')]))
             return f'<SubTree ID="{sub_id}" {remap}/>'
         return f"<{kind}{attrs}>{node(depth + 1)}</{kind}>"
 
@@ -194,7 +221,10 @@ def cases(draw: st.DrawFn, max_leaves: int = 6, errors: bool = False, timers: bo
             when = draw(st.sampled_from([None, "w", "k < 2", "!b1"]))
             effect = draw(st.sampled_from([("w", "!w"), ("k", "any_of(0, 2)"), ("room", "'hall'"), ("b1", "true")]))
             updates.append(update(f"u{i}", when, [effect], always=draw(st.booleans())))
-    bound = bind(tree, chosen, world_variables(), updates)
+    topic = nav2 and draw(st.booleans())
+    if nav2:
+        updates += goal_updates(topic)
+    bound = bind(tree, chosen, world_variables(goals=nav2, topic=topic), updates)
     return Case(tree, bound, xml)
 
 

@@ -16,9 +16,11 @@ from typing import Any, Iterable
 import z3  # type: ignore[import-untyped]
 
 from carve.check.system import System, SystemState
-from carve.model.ir import Tree
+from carve.model.ir import Node, Tree
 from carve.model.world import Domain, Kind
+from carve.runtime.status import IDLE
 from carve.translate import TransitionSystem
+from carve.translate.nodes.nav2 import rate_ticks
 
 Values = dict[str, bool | int]
 SEQUENCE_IDS = {"Sequence", "SequenceWithMemory", "AsyncSequence", "Fallback", "FallbackStar", "AsyncFallback"}
@@ -31,6 +33,34 @@ def _domain_value(domain: Domain, value: object) -> bool | int:
         return domain.names.index(str(value))
     assert isinstance(value, int)
     return value
+
+
+NAV2_KEEPING = {"RateController", "SingleTrigger", "GoalUpdatedController"}
+
+
+def _nav2_memory(system: System, node: Node, status: int, data: Any) -> Values:
+    """A Nav2 decorator's memory as the TS keeps it: cleared while the node is IDLE (the
+    runner never reads it then), RateController's start as the ticks since, saturated at
+    its period, SingleTrigger's flag negated, GoalUpdatedController's last goals."""
+    uid = node.uid
+    if node.id == "RateController":
+        start, first = data
+        assert not first, "RateController's first tick is never pending between ticks"
+        port = node.port("hz")
+        due = rate_ticks("10.0" if port is None else port.text, system.period_ms) or 0
+        return {f"mem[{uid}].waited": 0 if status == IDLE else min(-(start // system.period_ms), due)}
+    if node.id == "SingleTrigger":
+        return {f"mem[{uid}].fired": status != IDLE and not data}
+    goal, goals, updated = data
+    assert not updated, "GoalUpdatedController passes every change on in the tick it sees it"
+    variables = {v.name: v for v in system.bound.world.variables if v.blackboard}
+    out: Values = {}
+    for name, value in (("goal", goal), ("goals", goals)):
+        variable = variables.get(system.engine.storage_key(name, node.scope))
+        if variable is not None:
+            out[f"mem[{uid}].{name}"] = (False if variable.domain.kind is Kind.BOOL else 0) if status == IDLE else \
+                _domain_value(variable.domain, value)
+    return out
 
 
 def encode(ts: TransitionSystem, system: System, state: SystemState) -> Values:
@@ -86,6 +116,8 @@ def encode(ts: TransitionSystem, system: System, state: SystemState) -> Values:
             out[f"mem[{uid}].idx"], out[f"mem[{uid}].retried"] = data
         elif kind == "RoundRobin":
             out[f"mem[{uid}].idx"], out[f"mem[{uid}].failed"] = data
+        elif kind in NAV2_KEEPING:
+            out.update(_nav2_memory(system, node, status[uid], data))
     world = dict(state.world)
     board = dict(state.tree.blackboard)
     for variable in system.bound.world.variables:
@@ -118,7 +150,8 @@ def encode(ts: TransitionSystem, system: System, state: SystemState) -> Values:
     # constant (no state variable) must have that constant's value in every state the
     # System reaches
     for name, value in out.items():
-        if name not in names and (name.startswith("st[") or name.endswith((".idx", ".skipped", ".retried", ".failed"))):
+        if name not in names and (name.startswith("st[") or name.endswith((".idx", ".skipped", ".retried", ".failed",
+                                                                               ".waited"))):
             assert value == 0, f"the TS has no variable {name}, so it must be 0 (IDLE), but the System has {value}"
     return {name: value for name, value in out.items() if name in names}
 

@@ -1,4 +1,5 @@
-"""Nav2's control nodes (PipelineSequence, RecoveryNode, RoundRobin) in the transition system.
+"""Nav2's control nodes (PipelineSequence, RecoveryNode, RoundRobin) and decorators
+(RateController, SingleTrigger, GoalUpdatedController, GoalUpdater) in the transition system.
 
 The TS must admit exactly the concrete System's steps (whose runners are
 :mod:`carve.runtime.nodes.nav2`): on random trees with the Nav2 nodes, on one small tree
@@ -24,7 +25,7 @@ from carve.model.properties import PropertyKind
 from carve.model.xml_loader import load_tree_string
 from carve.runtime.machine import TickMode
 from tests.check import bind, boolean, contract, prop, update
-from tests.translate.gen import Case, cases, world_variables
+from tests.translate.gen import Case, cases, goal_updates, world_variables
 from tests.translate.test_conformance import MODES, SCALE, check_case
 
 
@@ -37,7 +38,8 @@ def test_the_ts_of_a_tree_with_nav2_nodes_admits_exactly_the_systems_steps(case:
 
 
 #: One small tree per node and behaviour, checked on every reachable state. The leaves
-#: have no contract (any outcome, RUNNING included); an environment update flips b1.
+#: have no contract (any outcome, RUNNING included); an environment update flips b1, and
+#: may set a new goal (and a newer one on the topic: ``goal_update``, for GoalUpdater).
 EVERYWHERE = {
     "pipeline_sequence_reticks_earlier_children": "<PipelineSequence><Act name='a'/><Act name='b' _skipIf='b1'/>"
                                                   "<Act name='c'/></PipelineSequence>",
@@ -52,13 +54,42 @@ EVERYWHERE = {
     "round_robin_takes_turns": "<RoundRobin><Act name='a'/><Act name='b' _skipIf='b1'/><Act name='c'/></RoundRobin>",
     "round_robin_of_skipped_children": "<RoundRobin><Sequence><Act name='a' _skipIf='b1'/></Sequence>"
                                        "<Act name='b' _skipIf='b1'/></RoundRobin>",
+    # re-ticked by the PipelineSequence while it holds SUCCESS: 4 ticks of 100 ms to 333 ms
+    "rate_controller_waits_for_its_period": "<PipelineSequence><RateController hz='3'><Act name='a' _skipIf='b1'/>"
+                                            "</RateController><Act name='b'/></PipelineSequence>",
+    "rate_controller_of_the_default_rate_in_a_fallback": "<Fallback><RateController><Act name='a'/></RateController>"
+                                                         "<Act name='b'/></Fallback>",
+    "rate_controller_that_never_expires": "<PipelineSequence><RateController hz='0'><Act name='a'/></RateController>"
+                                          "<Act name='b'/></PipelineSequence>",
+    "rate_controller_that_always_expires": "<PipelineSequence><RateController hz='-2'><Act name='a'/>"
+                                           "</RateController><Act name='b'/></PipelineSequence>",
+    "single_trigger_ticks_once_per_activation": "<PipelineSequence><SingleTrigger><Act name='a' _skipIf='b1'/>"
+                                                "</SingleTrigger><Act name='b'/></PipelineSequence>",
+    "single_trigger_reset_by_a_reactive_parent": "<ReactiveSequence><SingleTrigger><Act name='a'/></SingleTrigger>"
+                                                 "<Act name='b'/></ReactiveSequence>",
+    "goal_updated_controller_ticks_on_a_new_goal": "<PipelineSequence><GoalUpdatedController><Act name='a'/>"
+                                                   "</GoalUpdatedController><Act name='b' _skipIf='b1'/>"
+                                                   "</PipelineSequence>",
+    # the subtree's goal is its own, never set: only the activation ticks the child
+    "goal_updated_controller_without_the_goal": "<PipelineSequence><SubTree ID='Sub' b1='{b1}'/><Act name='b'/>"
+                                                "</PipelineSequence></BehaviorTree><BehaviorTree ID='Sub'>"
+                                                "<GoalUpdatedController><Act name='a'/></GoalUpdatedController>",
 }
 
 
 @pytest.mark.parametrize("body", EVERYWHERE.values(), ids=EVERYWHERE.keys())
 def test_the_ts_of_each_small_nav2_tree_admits_exactly_the_systems_steps_everywhere(body: str) -> None:
     _check_everywhere(f'<root BTCPP_format="4" main_tree_to_execute="Main"><BehaviorTree ID="Main">{body}'
-                      '</BehaviorTree></root>', TickMode.ONCE)
+                      '</BehaviorTree></root>', TickMode.ONCE, goals="Goal" in body)
+
+
+@pytest.mark.parametrize("mode", [TickMode.ONCE, TickMode.EXACTLY])
+@pytest.mark.parametrize("topic", [False, True], ids=["input", "topic"])
+def test_the_ts_of_a_goal_updater_admits_exactly_the_systems_steps_everywhere(topic: bool, mode: TickMode) -> None:
+    # with goal_update in the world GoalUpdater copies it, else its input
+    _check_everywhere('<root BTCPP_format="4" main_tree_to_execute="Main"><BehaviorTree ID="Main">'
+                      "<GoalUpdater input_goal='{goal}' output_goal='{loc}'><Act name='a' _skipIf=\"loc == 'c'\"/>"
+                      "</GoalUpdater></BehaviorTree></root>", mode, goals=True, topic=topic, flip=False)
 
 
 def test_the_ts_of_a_bt_cpp_3_tree_with_nav2_nodes_admits_exactly_the_systems_steps_everywhere() -> None:
@@ -67,11 +98,14 @@ def test_the_ts_of_a_bt_cpp_3_tree_with_nav2_nodes_admits_exactly_the_systems_st
                       '<Act name="task"/><Act name="fix"/></RecoveryNode></BehaviorTree></root>', TickMode.ROOT)
 
 
-def _check_everywhere(xml: str, mode: TickMode) -> None:
+def _check_everywhere(xml: str, mode: TickMode, goals: bool = False, topic: bool = False, flip: bool = True) -> None:
     """check_case on every reachable state of a small tree, with one TS for all of them
-    (check_case rebuilds it only when tickOnce needs more passes)."""
+    (check_case rebuilds it only when tickOnce needs more passes); ``goals``, ``topic``:
+    the world has the entry goal (goal_update), which the environment may change;
+    ``flip``: the environment may flip b1."""
     tree = load_tree_string(xml)
-    case = Case(tree, bind(tree, {}, world_variables(), [update("flip", None, [("b1", "!b1")])]), xml)
+    updates = [update("flip", None, [("b1", "!b1")])] * flip + (goal_updates(topic) if goals else [])
+    case = Case(tree, bind(tree, {}, world_variables(goals, topic), updates), xml)
     states, raising = _reachable(System(case.tree, case.bound))
     assert check_case(case, mode, random.Random(0), states=states) == len(states) - raising
 

@@ -46,9 +46,9 @@ BOARD_ASSIGNMENTS = ("b := !b", "n := n < 3 ? n + 1 : 0", "b := n > 1", "loc := 
 LOCATIONS = ("north", "south", "east")
 SEQUENCES = ("Sequence", "SequenceWithMemory", "AsyncSequence", "ReactiveSequence", "Fallback", "AsyncFallback",
              "ReactiveFallback", "PipelineSequence", "RoundRobin")
-#: Nav2's nodes, which the symbolic engines do not translate (a case without them reaches every engine).
-NAV2 = frozenset({"PipelineSequence", "RoundRobin", "RecoveryNode", "RateController", "SpeedController",
-                  "SingleTrigger", "GoalUpdatedController"})
+#: The nodes the symbolic engines do not translate (the robot's speed is a real number): a
+#: case without them reaches every engine.
+NOT_SYMBOLIC = frozenset({"SpeedController"})
 PLAIN_DECORATORS = ("Inverter", "ForceSuccess", "ForceFailure", "KeepRunningUntilFailure")
 ACTIONS = ("Act1", "Act2", "Act3", "Move", "Free")
 CONDITIONS = ("Check1", "Check2", "Probe")
@@ -110,11 +110,11 @@ def _xml(text: str) -> str:
 class TreeBuilder:
     """Builds one tree body of at most ``max_nodes`` nodes (the subtree elements apart)."""
 
-    def __init__(self, draw: Draw, world: WorldShape, max_nodes: int, nav2: bool = True, v3: bool = False) -> None:
+    def __init__(self, draw: Draw, world: WorldShape, max_nodes: int, untranslated: bool = True, v3: bool = False) -> None:
         self.d = draw
         self.world = world
         self.max_nodes = max_nodes
-        self.nav2 = nav2
+        self.untranslated = untranslated  # may draw nodes the symbolic engines do not translate
         self.v3 = v3  # a BT.CPP 3 file: 3.8's nodes and spellings, no scripts
         self.shape = TreeShape()
 
@@ -180,7 +180,7 @@ class TreeBuilder:
                 "Parallel", "ParallelAll", "IfThenElse", "WhileDoElse", "Switch2", "TryCatch", "RecoveryNode",
                 "Repeat", "RetryUntilSuccessful", "RunOnce", "Precondition", "Timeout", "Delay", "RateController",
                 "SubTree", "SpeedController", "SingleTrigger", "GoalUpdatedController")
-        kind = d.pick(kinds if self.nav2 else tuple(k for k in kinds if k not in NAV2))
+        kind = d.pick(kinds if self.untranslated else tuple(k for k in kinds if k not in NOT_SYMBOLIC))
         attrs = f' name="{name}"{self.scripted()}'
         if kind in SEQUENCES or kind in SEQUENCES_V3 or kind in ("Parallel", "ParallelAll", "TryCatch"):
             low = 2 if kind == "TryCatch" else 1
@@ -486,12 +486,12 @@ TREE_NODES_MODEL = ("<TreeNodesModel>" + "".join(f'<Action ID="{a}"/>' for a in 
 
 def generate(d: Draw, label: str = "", symbolic: bool | None = None, v3: bool = False) -> SystemFiles:
     """One random closed system (3 to 12 nodes); with ``symbolic`` (by default half of
-    them) without Nav2's nodes and without '/' in formulas, which the symbolic engines
-    do not translate; with ``v3`` a BT.CPP 3 file, ticked as BT.CPP 3.8 does (tickRoot)."""
+    them) without the nodes (:data:`NOT_SYMBOLIC`) and without '/' in formulas, which the
+    symbolic engines do not translate; with ``v3`` a BT.CPP 3 file, ticked as BT.CPP 3.8 does (tickRoot)."""
     world = WorldShape(d.integer(1, 3), d.pick((("hall", "lab"), ("hall", "lab", "dock"))))
     if symbolic is None:
         symbolic = d.boolean()
-    builder = TreeBuilder(d, world, d.integer(3, 12), nav2=not symbolic, v3=v3)
+    builder = TreeBuilder(d, world, d.integer(3, 12), untranslated=not symbolic, v3=v3)
     body = builder.node(0)
     shape = builder.shape
     fmt = "" if v3 else ' BTCPP_format="4"'
