@@ -51,7 +51,7 @@ def workload(work: Path) -> Path:
     for tree, props in SHIPPED:
         entries.append((ROOT / tree, ROOT / props))
     for family, size in FAMILIES:
-        problem = peer_families.problem(family, "all", size)
+        problem = peer_families.problem(family, "all" if family == "checklist" else "both", size)
         tree, props, _ = problem.write(work / f"{family}{size}")
         entries.append((tree, props))
     listing = work / "ci.yaml"

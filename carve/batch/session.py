@@ -95,8 +95,10 @@ def load_job(job: Job, settings: VerifySettings, err: IO[str]) -> LoadedJob:
     return LoadedJob(job, tree, bound, mode, selected, names, (*tree.files, job.properties, *contracts))
 
 
-def verify_all(jobs: Sequence[Job], settings: VerifySettings, err: IO[str] = sys.stderr) -> list[TreeReport]:
-    """Every job's report, in order: this shard's properties, from the cache or decided."""
+def verify_all(jobs: Sequence[Job], settings: VerifySettings, err: IO[str] | None = None) -> list[TreeReport]:
+    """Every job's report, in order: this shard's properties, from the cache or decided.
+    Notes and loader warnings go to ``err`` (default: standard error)."""
+    err = err if err is not None else sys.stderr
     reports = [_load(job, settings, err, alone=len(jobs) == 1) for job in jobs]
     _check_selection(reports, settings)
     work = [(report, prop) for report in reports if report.loaded is not None for prop in report.loaded.properties]

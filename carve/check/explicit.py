@@ -67,6 +67,10 @@ class LimitReached(Exception):
         self.reason = reason
 
 
+#: Expanding [s] before the search forecasts whether it can finish in time (less is noise).
+FORECAST_AFTER_S = 1.0
+
+
 class ExplicitGraph:
     """The reachable states of a system, expanded on demand and kept for reuse."""
 
@@ -87,6 +91,8 @@ class ExplicitGraph:
         self.timeout_s: float | None = None
         #: Why a search on this graph gave up (a state or time limit), once one did.
         self.gave_up: str | None = None
+        #: Seconds spent expanding states (computing their successors), for the forecast.
+        self._expand_s = 0.0
 
     @property
     def states(self) -> int:
@@ -96,22 +102,39 @@ class ExplicitGraph:
         now = time.monotonic()
         if self.deadline is not None and now > self.deadline:
             raise LimitReached(f"timeout after {round(self.timeout_s or 0.0, 1):g} s ({self.states} states explored)")
+        if self.deadline is not None and self._expand_s >= FORECAST_AFTER_S:
+            self._forecast(now, self.deadline)
         if self._tick_deadline is not None and now > self._tick_deadline:
             limit_s = round(self.tick_timeout_s or 0.0, 2)
             raise LimitReached(f"one tick has more ways to go than {limit_s:g} s could enumerate "
                                f"({self.states} states explored)")
+
+    def _forecast(self, now: float, deadline: float) -> None:
+        """Give up at once when even the states found and not yet expanded would take
+        longer than the time left, at the rate of expansion so far: every one of them
+        must be expanded before the search can prove anything (a tick of many ways to go,
+        such as n leaves that may each succeed or fail, makes each expansion slow)."""
+        expanded = len(self._successors)
+        waiting = self.states - expanded
+        needed_s = waiting * self._expand_s / max(expanded, 1)
+        if now + needed_s > deadline:
+            raise LimitReached(f"would not finish in time: {waiting} states wait, at least {needed_s:.0f} s at "
+                               f"{expanded / self._expand_s:.0f} states/s so far, {max(deadline - now, 0.0):.1f} s "
+                               f"left ({self.states} states explored)")
 
     def successors(self, state: SystemState) -> list[SystemState]:
         known = self._successors.get(state)
         if known is not None:
             return known
         self.check_time()
+        started = time.monotonic()
         if self.tick_timeout_s is not None:
-            self._tick_deadline = time.monotonic() + self.tick_timeout_s
+            self._tick_deadline = started + self.tick_timeout_s
         try:
             steps = self.system.successors(state, self.check_time)
         finally:
             self._tick_deadline = None
+            self._expand_s += time.monotonic() - started
         graph = self.graph
         new = {after for _, after in steps if after not in graph}
         if graph.number_of_nodes() + len(new) > self.max_states:

@@ -3,9 +3,12 @@ lets ``auto`` skip an enumeration that cannot finish (BehaVerify's checklist: 2^
 
 from __future__ import annotations
 
+import time
+
 import pytest
 from hypothesis import HealthCheck, given, settings, target
 
+from carve.check.explicit import ExplicitGraph, LimitReached
 from carve.check.system import System
 from carve.check.tick_width import first_tick_width
 from carve.check.verdict import Verdict
@@ -98,3 +101,31 @@ def test_the_never_ticked_lint_does_not_explore_a_tree_whose_first_tick_is_too_w
     checklist = tree(_checklist(24))
     bound = bind(checklist, {"Check": CHECK})
     assert lints.lint(checklist, bound, System(checklist, bound)) == []
+
+
+def _wide_graph(n: int) -> ExplicitGraph:
+    checklist = tree(_checklist(n))
+    return ExplicitGraph(System(checklist, bind(checklist, {"Check": CHECK})))
+
+
+def test_the_explicit_search_gives_up_at_once_when_the_states_already_waiting_cannot_be_expanded_in_time() -> None:
+    graph = _wide_graph(8)
+    (initial,) = graph.initial
+    assert len(graph.successors(initial)) == 2 ** 8  # one expansion, 256 states found
+    graph._expand_s = 2.0  # as if that expansion had taken 2 s: 256 more would take 512 s
+    graph.deadline = time.monotonic() + 10.0
+    with pytest.raises(LimitReached, match=r"would not finish in time: 256 states wait, at least 512 s"):
+        graph.check_time()
+
+
+def test_the_explicit_search_goes_on_when_the_waiting_states_fit_in_the_time_left() -> None:
+    graph = _wide_graph(8)
+    (initial,) = graph.initial
+    graph.successors(initial)
+    graph._expand_s = 2.0
+    graph.deadline = time.monotonic() + 600.0
+    graph.check_time()  # 512 s needed, 600 s left: no forecast stops it
+    graph._expand_s = 0.5
+    graph.deadline = time.monotonic() + 5.0
+    graph.check_time()  # under FORECAST_AFTER_S of expansions: too little to forecast from
+

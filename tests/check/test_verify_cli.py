@@ -213,7 +213,7 @@ def test_verify_help_lists_every_exit_code(capsys: pytest.CaptureFixture[str]) -
         main(["verify", "--help"])
     epilog = capsys.readouterr().out.split("exit codes:")[1]
     codes = [line.split()[0] for line in epilog.splitlines() if line.strip() and line.split()[0].isdigit()]
-    assert codes == ["0", "1", "2", "3"]
+    assert codes == ["0", "1", "2", "3", "4"]
     assert "violated" in epilog and "bad input" in epilog and "UNKNOWN" in epilog and "--allow-bounded" in epilog
 
 
