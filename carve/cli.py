@@ -312,6 +312,14 @@ def _show(args: argparse.Namespace) -> int:
     return 0
 
 
+def _init(args: argparse.Namespace) -> int:
+    from carve.init import write_starter
+
+    written = write_starter(_load(args.tree, args.semantics), args.tree, args.output, args.force)
+    print(written.summary(args.tree))
+    return 0
+
+
 def _nodes_export(args: argparse.Namespace) -> int:
     from carve.model.contracts_yaml import load_contracts, resolve_path
     from carve.model.nodes_model_export import contract_models, library_models, models_xml
@@ -560,6 +568,28 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("--semantics", choices=("3", "4"), help=_SEMANTICS_HELP)
     show.set_defaults(run=_show)
 
+    init = _command(commands, "init", "write starter contracts and properties for a tree, which carve verify "
+                                      "checks at once",
+                    "exit codes:\n  0  both files written\n  2  bad input: the tree does not load, or a file "
+                    "exists (--force replaces it)")
+    init.add_argument("tree", help="BehaviorTree.CPP XML file (Nav2's nodes get carve:contracts/nav2.yaml, every "
+                                   "other leaf a permissive contract)")
+    init.add_argument("-o", "--output", metavar="DIR",
+                      help="directory for TREE_STEM.contracts.yaml and TREE_STEM.yaml (the properties), created "
+                           "when missing (default: the tree's directory)")
+    init.add_argument("--force", action="store_true", help="replace the starter files when they exist")
+    init.add_argument("--semantics", choices=("3", "4"), help=_SEMANTICS_HELP)
+    init.set_defaults(run=_init)
+
+    for command in (tick, lint, verify, replay, run, monitor, show, init):
+        command.add_argument("--plugin", action="append", default=[], metavar="MODULE|FILE",
+                             help="a plugin of control nodes and decorators: a module on the Python path, or a "
+                                  "Python file, whose CARVE_NODES lists them (repeatable; installed plugins of the "
+                                  "entry point group carve.nodes are used too; see docs/plugins.md)")
+        command.add_argument("--nodes", action="append", default=[], metavar="FILE.xml",
+                             help="a palette of node models (a TreeNodesModel file, as Groot2 and carve nodes "
+                                  "export write it): its leaves are known, with exactly its ports (repeatable)")
+
     nodes = _command(commands, "nodes", "the node types carve knows: 'carve nodes export' writes them for Groot2")
     node_actions = nodes.add_subparsers(dest="action", required=True, metavar="ACTION",
                                         help="one of these ('carve nodes ACTION --help' for its own):")
@@ -584,7 +614,14 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        return int(args.run(args))
+        if not hasattr(args, "plugin"):  # a command that loads no tree
+            return int(args.run(args))
+        from carve.plugins import node_sources
+
+        with node_sources(args.plugin, args.nodes) as sources:
+            for warning in sources.warnings:
+                print(warning, file=sys.stderr)
+            return int(args.run(args))
     except CarveError as exc:
         print(exc, file=sys.stderr)
         return 2

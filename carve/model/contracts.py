@@ -99,6 +99,8 @@ class ContractSet:
     world: World
     templates: tuple[ContractTemplate, ...]
     files: tuple[str, ...]
+    #: variables declared ``optional: true``: dropped from a tree's model that never uses them
+    optional: frozenset[str] = frozenset()
 
     def template(self, leaf_id: str) -> ContractTemplate | None:
         for template in self.templates:

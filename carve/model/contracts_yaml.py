@@ -19,6 +19,7 @@ Schema (every key optional unless marked *required*)::
         min: 0                    # int: required, inclusive
         max: 3                    # int: required, inclusive
         initial: VALUE            # required: one value, or {any_of: [VALUE, ...]}
+        optional: true            # dropped from a tree's model that never uses it
         description: text
     blackboard:                   # typed root-blackboard entries, same schema as world
       NAME: {...}
@@ -58,6 +59,11 @@ by the leaf's port value (``${target}_found`` with ``target="bottle"`` reads
 ``<TreeNodesModel>``. A port bound to a root-blackboard entry (``target="{dest}"``)
 substitutes the entry's name, and only where the reference is a whole name. A
 ``resources`` port may list several names separated by commas.
+
+``optional: true`` marks a variable of a library (``carve:contracts/nav2.yaml``):
+a tree whose bound contracts, properties and kept environment updates neither read
+nor write it is checked without it, and without the updates that only set such
+variables, so a library's variables cost nothing where its nodes are not used.
 
 ``enums:`` gives names a value in the tree's scripts and Switch cases, as BT.CPP's
 ``registerScriptingEnum`` does; a group's name (``Color``) is only documentation, as in
@@ -130,7 +136,7 @@ _PORT_REF = re.compile(r"\$(?:\{(?P<braced>[A-Za-z_][A-Za-z0-9_]*)\}|(?P<bare>[A
 _EXPR_START = SourceLocation("<expression>", 1, 1)
 _STATUSES = ("SUCCESS", "FAILURE")
 _TOP_KEYS = ("include", "enums", "world", "blackboard", "initial", "environment", "contracts", "description")
-_VARIABLE_KEYS = ("type", "values", "min", "max", "initial", "description")
+_VARIABLE_KEYS = ("type", "values", "min", "max", "initial", "optional", "description")
 _UPDATE_KEYS = ("name", "when", "set", "always", "description")
 _ACTION_KEYS = ("kind", "description", "requires", "resources", "running", "outcomes", "on_halt")
 _CONDITION_KEYS = ("kind", "description", "requires", "returns")
@@ -423,7 +429,7 @@ def load_contracts(*paths: str | os.PathLike[str]) -> ContractSet:
         return ContractSet(World(()), (), ())
     reader = _read_all(paths)
     return ContractSet(World(tuple(reader.variables.values()), tuple(reader.updates)), tuple(reader.templates),
-                       tuple(reader.files))
+                       tuple(reader.files), frozenset(reader.optional))
 
 
 def load_enums(*paths: str | os.PathLike[str]) -> tuple[EnumValue, ...]:
@@ -444,6 +450,7 @@ class _Reader:
 
     variables: dict[str, Variable] = field(default_factory=dict)
     updates: list[EnvironmentUpdate] = field(default_factory=list)
+    optional: set[str] = field(default_factory=set)
     templates: list[ContractTemplate] = field(default_factory=list)
     enums: dict[str, EnumValue] = field(default_factory=dict)
     files: list[str] = field(default_factory=list)
@@ -496,6 +503,9 @@ class _Reader:
                 raise error_at(spec_map.get("values") or spec_map, f"the enum value '{value}' of '{name}' is also "
                                f"a scripting enum value (declared at {self.enums[value].location})")
         initial = _values(spec_map.get("initial") or spec_map, domain, f"the initial value of '{name}'")
+        optional = spec_map.get("optional")
+        if optional is not None and as_bool(optional, "'optional'"):
+            self.optional.add(name)
         self.variables[name] = Variable(name, domain, initial, key.location, on_blackboard, description_of(spec_map))
 
     def _domain(self, spec: YMap, what: str) -> Domain:
@@ -985,7 +995,24 @@ def tree_blackboard(tree: Tree, world: World, resolver: ScopeResolver | None = N
     must be declared under ``blackboard:``. Inferred entries may start with any value of
     their domain (BT.CPP would fail on a read before the first write).
     """
-    resolver = resolver or ScopeResolver(tree)
+    variables, missing = _typed_entries(tree, world, resolver or ScopeResolver(tree))
+    if missing:
+        listed = ", ".join(f"'{key}' ({', '.join(str(n.location) for n in use.nodes)})" for key, use in missing)
+        raise CarveError(f"carve cannot infer the type of the blackboard entries {listed}",
+                         missing[0][1].nodes[0].location, found=", ".join(key for key, _ in missing),
+                         expected="each declared under 'blackboard:' in a contracts file, e.g. "
+                                  "NAME: {type: int, min: 0, max: 3, initial: 0}")
+    return variables
+
+
+def untyped_entries(tree: Tree, world: World) -> tuple[str, ...]:
+    """The root-blackboard entries ``tree`` uses whose type ``world`` does not declare and
+    :func:`tree_blackboard` cannot infer (those a contracts file must declare)."""
+    return tuple(key for key, _ in _typed_entries(tree, world, ScopeResolver(tree))[1])
+
+
+def _typed_entries(tree: Tree, world: World,
+                   resolver: ScopeResolver) -> tuple[tuple[Variable, ...], list[tuple[str, _Use]]]:
     declared = {variable.name: variable for variable in world.variables}
     enum_names = {name for variable in world.variables for name in variable.domain.names} | {n for n, _ in tree.enums}
     uses: dict[str, _Use] = {}
@@ -1018,13 +1045,7 @@ def tree_blackboard(tree: Tree, world: World, resolver: ScopeResolver | None = N
             missing.append((key, use))
             continue
         variables.append(Variable(key, domain, domain.values(), use.nodes[0].location, True, _INFERRED))
-    if missing:
-        listed = ", ".join(f"'{key}' ({', '.join(str(n.location) for n in use.nodes)})" for key, use in missing)
-        raise CarveError(f"carve cannot infer the type of the blackboard entries {listed}",
-                         missing[0][1].nodes[0].location, found=", ".join(key for key, _ in missing),
-                         expected="each declared under 'blackboard:' in a contracts file, e.g. "
-                                  "NAME: {type: int, min: 0, max: 3, initial: 0}")
-    return tuple(variables)
+    return tuple(variables), missing
 
 
 _UNKNOWN = object()  # a write whose value carve cannot bound

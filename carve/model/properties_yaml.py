@@ -46,6 +46,7 @@ from carve.model.contracts_yaml import ExpressionScope, ExprText, bind, load_con
 from carve.model.expr import Binary, Call, Compare, Expr, Logical, Name, Ternary, Unary, ValueType
 from carve.model.formula_types import check_formula
 from carve.model.ir import Tree
+from carve.model.optional_world import drop_unused
 from carve.model.observables import OBSERVABLE_NAMES, PROPERTY_FUNCTIONS, ROOT, STATUS_VALUES, TICK, resolve_node
 from carve.model.properties import Fairness, Property, PropertyKind, PropertySet
 from carve.model.yaml_source import (YMap, YNode, YScalar, as_bool, as_int, as_list, as_map, as_text, check_keys,
@@ -72,9 +73,12 @@ def contract_paths(path: str | os.PathLike[str]) -> tuple[Path, ...]:
 
 
 def load_for_tree(path: str | os.PathLike[str], tree: Tree) -> tuple[BoundModel, PropertySet]:
-    """Load a properties file, its contracts bound to ``tree``."""
-    bound = bind(tree, load_contracts(*contract_paths(path)))
-    return bound, load_properties(path, tree, bound)
+    """Load a properties file, its contracts bound to ``tree`` (without the optional
+    variables nothing uses: :mod:`carve.model.optional_world`)."""
+    contracts = load_contracts(*contract_paths(path))
+    bound = bind(tree, contracts)
+    properties = load_properties(path, tree, bound)
+    return drop_unused(bound, properties, contracts.optional), properties
 
 
 def load_properties(path: str | os.PathLike[str], tree: Tree, bound: BoundModel) -> PropertySet:

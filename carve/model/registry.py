@@ -1,9 +1,10 @@
 """Node types the loader knows: their category, how many children they take, their ports.
 
 This registry is how control nodes and decorators are defined. The built-ins below use
-it; a project with its own composite nodes registers them with :func:`register` (and
-gives them semantics in :mod:`carve.runtime.registry`). Leaves that are not registered
-load as external leaves whose behaviour comes from a contract, a skill or a script.
+it; a project's own composite nodes come from a plugin (:mod:`carve.plugins`), which
+:func:`extended` makes known for one command, as it does the leaf models of the node
+palettes given with ``--nodes``. Leaves that are not registered load as external leaves
+whose behaviour comes from a contract, a skill or a script.
 
 A spec says which XML formats (``BTCPP_format`` 3 or 4) know its ID, because the two
 factories differ: BT.CPP 3.8 has no ``Sleep``, ``Script`` or ``Precondition`` (in a v3
@@ -14,11 +15,14 @@ differently. Old names (:data:`ALIASES`) are accepted in both formats.
 
 from __future__ import annotations
 
+from contextlib import contextmanager
+from typing import Iterable, Iterator, Mapping
+
 from carve.model import loop_nodes, nav2
-from carve.model.ir import Category, PortModel
+from carve.model.ir import Category, NodeModel, PortModel
 from carve.model.node_spec import BOTH_FORMATS, UNBOUNDED, NodeSpec
 
-__all__ = ["BOTH_FORMATS", "UNBOUNDED", "NodeSpec", "register", "lookup"]
+__all__ = ["BOTH_FORMATS", "UNBOUNDED", "NodeSpec", "register", "lookup", "extended"]
 _V3 = frozenset({3})
 _V4 = frozenset({4})
 
@@ -28,6 +32,11 @@ def _in(name: str, default: str | None = None, type_: str | None = None, descrip
 
 #: Specs by (ID, format).
 _REGISTRY: dict[tuple[str, int], NodeSpec] = {}
+#: The node models of the palettes in use (``--nodes``), by ID: every tree's, before its own.
+_PALETTE: dict[str, NodeModel] = {}
+#: The files the node types of :func:`extended` come from: what a tree's meaning depends on
+#: besides its own files.
+_SOURCES: list[str] = []
 #: Old (BT.CPP v3 and earlier) names -> current names.
 ALIASES: dict[str, str] = {
     "SequenceStar": "SequenceWithMemory",
@@ -62,6 +71,37 @@ def lookup(node_id: str, version: int = 4) -> NodeSpec | None:
     if spec is None and canonical != node_id:
         spec = _REGISTRY.get((canonical, 4)) or _REGISTRY.get((canonical, 3))
     return spec
+
+
+@contextmanager
+def extended(specs: Iterable[NodeSpec], palette: Iterable[NodeModel] = (),
+             sources: Iterable[str] = ()) -> Iterator[None]:
+    """Within the block the loader also knows ``specs`` (a plugin's node types) and the
+    models of ``palette`` (a ``--nodes`` file's), which ``sources`` define; after it, only
+    what it knew before (so one command's plugins never leak into the next)."""
+    saved = dict(_REGISTRY), dict(_PALETTE), list(_SOURCES)
+    for spec in specs:
+        register(spec)
+    _PALETTE.update((model.id, model) for model in palette)
+    _SOURCES.extend(source for source in sources if source not in _SOURCES)
+    try:
+        yield
+    finally:
+        _REGISTRY.clear()
+        _REGISTRY.update(saved[0])
+        _PALETTE.clear()
+        _PALETTE.update(saved[1])
+        _SOURCES[:] = saved[2]
+
+
+def palette() -> Mapping[str, NodeModel]:
+    """The node models of the palettes in use, by ID (see :func:`extended`)."""
+    return dict(_PALETTE)
+
+
+def sources() -> tuple[str, ...]:
+    """The files the node types and models of :func:`extended` come from."""
+    return tuple(_SOURCES)
 
 
 def formats_of(node_id: str) -> tuple[int, ...]:

@@ -102,6 +102,14 @@ class _Document:
     root_line: int = 1  # the line of the first file's <root>, where main_tree_to_execute is
     version: int = 4
     warnings: list[LoadWarning] = field(default_factory=list)
+    #: The IDs whose model comes from a palette (``--nodes``): their ports are checked.
+    strict: frozenset[str] = frozenset()
+
+
+def _tree_document() -> _Document:
+    """The document of a tree to load: it starts with the models of the palettes in use."""
+    models = dict(registry.palette())
+    return _Document(models=models, strict=frozenset(models))
 
 
 def allow_depth(depth: int) -> None:
@@ -114,7 +122,7 @@ def allow_depth(depth: int) -> None:
 
 def load_tree(path: str | os.PathLike[str], main_tree: str | None = None) -> Tree:
     """Load and expand the tree to execute from ``path`` (and the files it includes)."""
-    doc = _Document()
+    doc = _tree_document()
     root_source = _read_file(Path(path), doc, include_stack=())
     main_id = main_tree or doc.main_tree
     if main_id is None:
@@ -155,9 +163,39 @@ def load_models_file(path: str | os.PathLike[str]) -> ModelsFile | None:
     return ModelsFile(tuple(doc.models), tuple(doc.warnings))
 
 
+@dataclass(frozen=True, slots=True)
+class Palette:
+    """The node models of a palette file (Groot2's, ``carve nodes export``'s): ``--nodes``."""
+
+    models: tuple[NodeModel, ...]
+    warnings: tuple[LoadWarning, ...]
+
+
+def read_palette(path: str | os.PathLike[str]) -> Palette:
+    """The models of a file of node models only (a <root> whose children are <TreeNodesModel>
+    sections), read as a tree's own <TreeNodesModel> is; any other file is an error."""
+    doc = _Document()
+    what = "a palette of node models (a <root> with a <TreeNodesModel> of Action, Condition, Control and " \
+           "Decorator entries, as Groot2 and carve nodes export write it)"
+    try:
+        source = _read_file(Path(path), doc, include_stack=())
+    except CarveError as error:
+        raise CarveError(f"{path} is not {what}: {error.message}", error.location, expected=error.expected,
+                         found=error.found, choices=error.choices, source_line=error.source_line) from None
+    if doc.trees:
+        tree = next(iter(doc.trees.values()))
+        raise CarveError(f"{path} is not {what}: it defines the tree '{tree.tree_id}'",
+                         _loc(tree.source, tree.element), expected="only <TreeNodesModel> under <root>",
+                         found="<BehaviorTree>", source_line=_line(tree.source, _lineno(tree.element)))
+    if not doc.models:
+        raise CarveError(f"{path} is not {what}: it models no node", SourceLocation(source.path, doc.root_line),
+                         expected='<TreeNodesModel><Action ID="..."/>...</TreeNodesModel>', found="no model")
+    return Palette(tuple(doc.models.values()), tuple(doc.warnings))
+
+
 def load_tree_string(text: str, filename: str = "<string>", main_tree: str | None = None) -> Tree:
     """Load a tree from XML text (includes resolve relative to the working directory)."""
-    doc = _Document()
+    doc = _tree_document()
     if len(text) > MAX_FILE_BYTES:
         raise CarveError(f"the tree is too large: carve reads trees of at most {MAX_FILE_BYTES:,} bytes",
                          SourceLocation(filename), expected=f"at most {MAX_FILE_BYTES:,} bytes",
@@ -331,7 +369,14 @@ def _read_models(source: _Source, element: etree._Element, doc: _Document) -> No
                                             _loc(source, child)))
             continue
         ports = tuple(_port_models(source, child, node_id, category, doc))
-        doc.models[node_id] = NodeModel(node_id, category, ports, child.get("description", ""), _loc(source, child))
+        model = NodeModel(node_id, category, ports, child.get("description", ""), _loc(source, child))
+        palette = doc.models.get(node_id) if node_id in doc.strict else None
+        if palette is None:
+            doc.models[node_id] = model
+        elif (palette.category, palette.ports) != (model.category, model.ports):
+            doc.warnings.append(LoadWarning(_MODEL_REPLACED, f"the model of {node_id} is the one of the palette "
+                                            f"given with --nodes ({palette.location}), not this one, which differs",
+                                            model.location or _loc(source, child)))
 
 
 _PORT_TAGS = {"input_port": "input", "output_port": "output", "inout_port": "inout"}
@@ -339,6 +384,8 @@ _PORT_TAGS = {"input_port": "input", "output_port": "output", "inout_port": "ino
 _MODEL_DOCUMENTATION = frozenset({"MetadataFields", "description"})
 #: The rule of warnings about <TreeNodesModel> content carve skips.
 _MODEL_ENTRY = "model-entry-skipped"
+#: The rule of warnings about a tree's model of a node that a palette (--nodes) models too.
+_MODEL_REPLACED = "model-from-palette"
 
 
 def _port_models(source: _Source, entry: etree._Element, node_id: str, category: Category,
@@ -380,6 +427,13 @@ def _line(source: _Source, line: int | None) -> str | None:
     if line and 0 < line <= len(source.lines):
         return clip(source.lines[line - 1], 400)
     return None
+
+
+#: Where a project's own node types come from, as the refusals of unknown nodes say.
+_PLUGIN_HINT = "--plugin MODULE (or FILE.py), or an installed plugin of the entry point group carve.nodes " \
+               "(carve's docs/plugins.md)"
+_LEAF_HINT = 'declare it in the file\'s <TreeNodesModel> (<Action ID="...">) or in a palette given with ' \
+             "--nodes FILE.xml"
 
 
 def _why_unknown(written_id: str, source: _Source) -> str:
@@ -471,7 +525,9 @@ class _Expander:
         root = self._node(body, tree.source, scope=0, path=main_id, stack=(main_id,))
         nodes = sorted(self.nodes, key=lambda n: n.uid)
         allow_depth(self.deepest)  # for every walk of the tree after this one
-        return Tree(root, main_id, tuple(nodes), tuple(self.doc.models.values()), tuple(self.doc.files),
+        # the files of the palettes and plugins in use too: the tree's meaning depends on them
+        files = tuple(self.doc.files) + tuple(f for f in registry.sources() if f not in self.doc.files)
+        return Tree(root, main_id, tuple(nodes), tuple(self.doc.models.values()), files,
                     self.doc.version, warnings=self._warnings())
 
     def _node(self, element: etree._Element, source: _Source, scope: int, path: str,
@@ -582,19 +638,22 @@ class _Expander:
                            children_xml: list[etree._Element]) -> Category:
         """The category of a node that is not built in: a leaf that something outside supplies."""
         loc = _loc(source, element)
+        modelled = f" ({written_id} is modelled as a {model.category.value} at {model.location}: a model gives " \
+                   "its ports, not how it ticks)" if model and not model.category.is_leaf else ""
         if children_xml:
             raise CarveError(
-                f"unknown node type '{written_id}' with children{_why_unknown(written_id, source)}", loc,
-                expected="a control node or decorator that carve knows; a project's own is supplied in Python: "
-                         "carve.model.registry.register(NodeSpec(...)) for the loader and "
-                         "carve.runtime.registry.register_runner(...) for how it ticks",
+                f"unknown node type '{written_id}' with children{_why_unknown(written_id, source)}{modelled}", loc,
+                expected=f"a control node or decorator that carve knows, or a project's own from a plugin: "
+                         f"{_PLUGIN_HINT}",
                 found=written_id, choices=registry.composite_ids(source.version),
                 source_line=_line(source, _lineno(element)),
             )
         category = model.category if model else explicit or Category.ACTION
         if category in (Category.CONTROL, Category.DECORATOR):
             raise CarveError(f"{category.value} node '{written_id}' has no children", loc,
-                             expected="at least 1 child", found="0", source_line=_line(source, _lineno(element)))
+                             expected=f"at least 1 child (and a plugin for how it ticks: {_PLUGIN_HINT}); a leaf "
+                                      f"is an Action or a Condition: {_LEAF_HINT}",
+                             found="0", source_line=_line(source, _lineno(element)))
         if category is Category.SUBTREE and source.version == 3:
             raise CarveError(f"<{element.tag}> names the SubTree model {written_id}, but no tree of that ID is "
                              "defined", loc, expected=f'<BehaviorTree ID="{written_id}">', found=written_id,
@@ -661,15 +720,23 @@ class _Expander:
 
     def _check_declared(self, attr: str, node_id: str, spec: registry.NodeSpec | None, model: NodeModel | None,
                         source: _Source, element: etree._Element) -> None:
-        """A built-in node's ports are BT.CPP's own (an unknown one is an error); a
-        modelled leaf's are only what its <TreeNodesModel> entry says, while BT.CPP checks
-        the node's C++ registration, which carve cannot see (an unknown one is a warning)."""
+        """A built-in or plugin node's ports are its spec's (an unknown one is an error), and
+        so are a leaf's that a palette (``--nodes``) models, which is what its C++ registers;
+        a leaf that only the tree's own <TreeNodesModel> models has what that entry says,
+        while BT.CPP checks the node's C++ registration, which carve cannot see (an unknown
+        one is a warning: Groot's entries are often stale)."""
         if spec is not None and not spec.open_ports:
             if spec.port(attr) is None:
                 raise CarveError(f"'{attr}' is not a port of {node_id}", _loc(source, element),
                                  expected=f"one of the ports of {node_id}", found=attr,
                                  choices=[p.name for p in spec.ports] or ["(no ports)"],
                                  source_line=_line(source, _lineno(element)))
+        elif model is not None and node_id in self.doc.strict and not any(p.name == attr for p in model.ports):
+            raise CarveError(f"'{attr}' is not a port of {node_id}: its model in the palette given with --nodes "
+                             f"({model.location}) does not declare it", _loc(source, element),
+                             expected=f"one of the ports the model of {node_id} declares", found=attr,
+                             choices=[p.name for p in model.ports] or ["(no ports)"],
+                             source_line=_line(source, _lineno(element)))
         elif model is not None and not any(p.name == attr for p in model.ports):
             close = closest(attr, (p.name for p in model.ports))
             hint = f" (did you mean '{close}'?)" if close else ""

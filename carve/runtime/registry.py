@@ -4,13 +4,15 @@ The tables are explicit: BT.CPP 4.10's built-ins, the node types BT.CPP 3.8 has 
 ticks differently (or 4.10 does not have), and the node libraries (Nav2's). A node type
 missing from a semantics' table does not exist in that BT.CPP.
 
-Register a custom control node or decorator with both :func:`carve.model.registry.register`
-(so the loader accepts it) and :func:`register_runner` (so it can be ticked).
+A project's own control nodes and decorators come from a plugin (:mod:`carve.plugins`):
+:func:`extended` gives them their runners for one command, as
+:func:`carve.model.registry.extended` makes the loader accept them.
 """
 
 from __future__ import annotations
 
-from typing import Callable
+from contextlib import contextmanager
+from typing import Callable, Iterator, Mapping
 
 from carve.model.ir import Node
 from carve.runtime.machine import Machine
@@ -89,6 +91,21 @@ def register_runner(node_id: str, factory: RunnerFactory, semantics: Semantics |
     for which, table in _TABLES.items():
         if semantics is None or semantics is which:
             table[node_id] = factory
+
+
+@contextmanager
+def extended(runners: Mapping[str, RunnerFactory]) -> Iterator[None]:
+    """Within the block ``runners`` (a plugin's, by node ID) tick their node types under
+    every semantics; after it, only the runners there were before."""
+    saved = {which: dict(table) for which, table in _TABLES.items()}
+    for node_id, factory in runners.items():
+        register_runner(node_id, factory)
+    try:
+        yield
+    finally:
+        for which, table in _TABLES.items():
+            table.clear()
+            table.update(saved[which])
 
 
 def runner_factory(node_id: str, semantics: Semantics = Semantics.BTCPP_4_10) -> RunnerFactory | None:

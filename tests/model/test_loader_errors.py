@@ -116,7 +116,7 @@ def test_an_unknown_node_with_children_is_an_error_naming_it_and_saying_how_to_s
                                      '<Sequense><AlwaysSuccess/></Sequense></BehaviorTree></root>')
     message = _error(path)
     assert "unknown node type 'Sequense' with children" in message and "did you mean 'Sequence'?" in message
-    assert "carve.model.registry.register(" in message and "carve.runtime.registry.register_runner(" in message
+    assert "--plugin MODULE" in message and "carve.nodes" in message
 
 
 def test_an_unknown_leaf_loads_as_an_external_leaf_with_its_ports(tmp_path: Path) -> None:

@@ -40,7 +40,7 @@ class Why(enum.Enum):
     """Why a file does not load: each a reason for which BT.CPP does not build it either."""
 
     UNSUPPLIED = ("it uses a control node or decorator that nobody supplied (its project registers it in C++; "
-                  "carve takes one registered in Python)")
+                  "carve takes one from a plugin)")
     INCLUDE_MISSING = "a file it includes is not in the corpus"
     BROKEN = "BehaviorTree.CPP rejects it too, or fails as soon as it ticks the node"
 
@@ -202,7 +202,7 @@ def test_a_node_nobody_supplied_is_refused_with_how_to_supply_it() -> None:
     for name, (why, _) in UNLOADABLE.items():
         if why is Why.UNSUPPLIED:
             error = _outcome(name)
-            assert isinstance(error, CarveError) and "carve.runtime.registry.register_runner" in str(error), name
+            assert isinstance(error, CarveError) and "--plugin MODULE" in str(error), name
 
 
 def test_the_report_counts_every_file_and_every_reason() -> None:
