@@ -9,11 +9,14 @@ loaded is reported and the others are verified all the same.
 
 from __future__ import annotations
 
+import concurrent.futures
+import contextlib
+import multiprocessing
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import IO, Sequence
 
-from carve.batch.cache import ResultCache, key
+from carve.batch.cache import CacheKey, ResultCache, key
 from carve.batch.jobs import Job
 from carve.batch.shard import EVERYTHING, Shard
 from carve.check.lints import Lint, lint
@@ -22,6 +25,7 @@ from carve.check.verdict import CheckResult
 from carve.check.verify import verify
 from carve.errors import CarveError
 from carve.model.contracts import BoundModel
+from carve.model import registry as model_registry
 from carve.model.contracts_yaml import load_contracts
 from carve.model.inputs import load_for_command
 from carve.model.ir import Tree
@@ -97,20 +101,92 @@ def load_job(job: Job, settings: VerifySettings, err: IO[str]) -> LoadedJob:
 
 def verify_all(jobs: Sequence[Job], settings: VerifySettings, err: IO[str] | None = None) -> list[TreeReport]:
     """Every job's report, in order: this shard's properties, from the cache or decided.
-    Notes and loader warnings go to ``err`` (default: standard error)."""
+    Notes and loader warnings go to ``err`` (default: standard error). With
+    ``settings.jobs`` > 1 and several trees to decide, the trees are decided on that many
+    processes at once (each on one: a tree's explicit search stays in one process)."""
     err = err if err is not None else sys.stderr
     reports = [_load(job, settings, err, alone=len(jobs) == 1) for job in jobs]
     _check_selection(reports, settings)
     work = [(report, prop) for report in reports if report.loaded is not None for prop in report.loaded.properties]
     mine = settings.shard.select(work)
     cache = ResultCache(settings.cache) if settings.cache else None
+    todo: list[tuple[TreeReport, _Plan]] = []
     for report in reports:
-        if report.loaded is None:
-            continue
         props = [prop for owner, prop in mine if owner is report]
-        if props:
-            _decide(report, report.loaded, props, settings, cache)
+        if report.loaded is not None and props:
+            todo.append((report, _plan(report.loaded, props, settings, cache)))
+    computing = [plan for _, plan in todo if plan.missing or plan.lint]
+    if settings.jobs > 1 and len(computing) > 1:
+        one_each = replace(settings, jobs=1)
+        sources = model_registry.sources()
+        context = multiprocessing.get_context("spawn")  # z3's threads in this process are not forked
+        with concurrent.futures.ProcessPoolExecutor(min(settings.jobs, len(computing)), mp_context=context,
+                                                    initializer=_with_node_sources, initargs=(sources,)) as pool:
+            outcomes = dict(zip(map(id, computing), pool.map(_decide, computing, [one_each] * len(computing))))
+    else:
+        outcomes = {id(plan): _decide(plan, settings) for plan in computing}
+    for report, plan in todo:
+        decided, lints = outcomes.get(id(plan), ([], None))
+        _finish(report, plan, decided, lints, cache)
     return reports
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """What a tree needs this run: its cached results and what is left to decide (sent to
+    a worker process as it is)."""
+
+    job: LoadedJob
+    props: tuple[Property, ...]  # this shard's, in order
+    known: dict[str, CheckResult]  # from the cache, by property name
+    missing: tuple[Property, ...]
+    lint: bool  # its lints are this shard's and not cached
+    lints: tuple[Lint, ...] | None  # the cached lints
+    entry: CacheKey | None
+
+
+def _plan(job: LoadedJob, props: list[Property], settings: VerifySettings, cache: ResultCache | None) -> _Plan:
+    entry = key(job.files, settings.verdict_inputs(job.mode)) if cache is not None else None
+    known = cache.load(entry, props) if cache is not None and entry is not None else {}
+    mine = props[0] is job.properties[0]  # a tree's lints in one shard only: the one with its first property
+    kept = cache.load_lints(entry) if mine and cache is not None and entry is not None else None
+    return _Plan(job, tuple(props), known, tuple(p for p in props if p.name not in known), mine and kept is None,
+                 tuple(kept) if kept is not None else None, entry)
+
+
+def _decide(plan: _Plan, settings: VerifySettings) -> tuple[list[CheckResult], list[Lint] | None]:
+    """The results of the plan's missing properties, and its lints when they are due."""
+    job = plan.job
+    decided = verify(job.tree, job.bound, plan.missing, engine=settings.engine, timeout_s=settings.timeout_s,
+                     mode=job.mode, period_ms=settings.period_ms, jobs=settings.jobs) if plan.missing else []
+    lints = lint(job.tree, job.bound, System(job.tree, job.bound, job.mode, settings.period_ms)) if plan.lint \
+        else None
+    return decided, lints
+
+
+def _finish(report: TreeReport, plan: _Plan, decided: list[CheckResult], lints: list[Lint] | None,
+            cache: ResultCache | None) -> None:
+    fresh = iter(decided)
+    report.results = [plan.known[p.name] if p.name in plan.known else next(fresh) for p in plan.props]
+    report.cached = len(plan.known)
+    report.lints = list(plan.lints) if plan.lints is not None else lints or []
+    if cache is not None and plan.entry is not None:
+        cache.store(plan.entry, report.results)
+        if lints is not None:
+            cache.store_lints(plan.entry, lints)
+
+
+#: The node sources a worker process entered (kept open for the worker's life).
+_WORKER_SOURCES = contextlib.ExitStack()
+
+
+def _with_node_sources(sources: tuple[str, ...]) -> None:
+    """A worker's initializer: the plugins and palettes of the command that started it."""
+    from carve.plugins import node_sources
+
+    plugins = [s for s in sources if s.endswith(".py")]
+    palettes = [s for s in sources if not s.endswith(".py")]
+    _WORKER_SOURCES.enter_context(node_sources(plugins, palettes))
 
 
 def _load(job: Job, settings: VerifySettings, err: IO[str], alone: bool) -> TreeReport:
@@ -130,22 +206,3 @@ def _check_selection(reports: Sequence[TreeReport], settings: VerifySettings) ->
     unknown = sorted(set(settings.properties) - named)
     if unknown:
         raise CarveError(f"unknown property '{unknown[0]}'", found=unknown[0], choices=named)
-
-
-def _decide(report: TreeReport, job: LoadedJob, props: list[Property], settings: VerifySettings,
-            cache: ResultCache | None) -> None:
-    entry = key(job.files, settings.verdict_inputs(job.mode)) if cache is not None else None
-    known = cache.load(entry, props) if cache is not None and entry is not None else {}
-    missing = [p for p in props if p.name not in known]
-    decided = iter(verify(job.tree, job.bound, missing, engine=settings.engine, timeout_s=settings.timeout_s,
-                          mode=job.mode, period_ms=settings.period_ms, jobs=settings.jobs) if missing else [])
-    report.results = [known[p.name] if p.name in known else next(decided) for p in props]
-    report.cached = len(known)
-    if cache is not None and entry is not None:
-        cache.store(entry, report.results)
-    if props[0] is job.properties[0]:  # a tree's lints in one shard only: the one with its first property
-        kept = cache.load_lints(entry) if cache is not None and entry is not None else None
-        report.lints = kept if kept is not None else lint(job.tree, job.bound,
-                                                          System(job.tree, job.bound, job.mode, settings.period_ms))
-        if cache is not None and entry is not None and kept is None:
-            cache.store_lints(entry, report.lints)

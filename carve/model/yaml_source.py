@@ -53,6 +53,10 @@ class LocatedText(str):
         self.source_line = source_line
         return self
 
+    def __reduce__(self) -> tuple[type[LocatedText], tuple[str, SourceLocation, str]]:
+        # pickled (for --jobs' worker processes) with its location, not as a plain str
+        return LocatedText, (str(self), self.location, self.source_line)
+
 
 def location_of(text: str, default: SourceLocation) -> SourceLocation:
     """Where ``text`` was written, when it is a :class:`LocatedText`."""

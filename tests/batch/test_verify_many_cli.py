@@ -90,3 +90,25 @@ def test_trace_out_with_many_trees_writes_one_replayable_trace_per_tree(tmp_path
 def test_a_bad_shard_is_bad_input(shard: str) -> None:
     code, _, err = run_carve("verify", *MISSION, "--shard", shard)
     assert code == 2 and "--shard" in err
+
+
+def _verdict_lines(out: str) -> list[str]:
+    return [line.split("  [")[0] for line in out.splitlines() if line.startswith("== ") or "  [" in line]
+
+
+def test_jobs_decides_the_trees_on_several_processes_with_the_verdicts_of_one() -> None:
+    code, out, _ = run_carve("verify", *MISSION, UNSAFE)
+    code2, out2, _ = run_carve("verify", *MISSION, UNSAFE, "--jobs", "2")
+    assert code == code2 == 1
+    assert _verdict_lines(out2) == _verdict_lines(out) and out2.rstrip().endswith(SUMMARY)
+
+
+def test_worker_processes_know_the_commands_plugins_and_palettes() -> None:
+    example = ROOT / "examples/plugins"
+    args = [str(example / "restore_config.xml"), str(example / "restore_config.yaml"), *MISSION,
+            "--plugin", str(example / "restore_config.py"), "--nodes", str(example / "restore_config.nodes.xml")]
+    code, out, err = run_carve("verify", *args)
+    code2, out2, err2 = run_carve("verify", *args, "--jobs", "2")
+    assert code == code2 == 1, err2  # the example's slow_until_kitchen is violated
+    assert _verdict_lines(out2) == _verdict_lines(out)
+    assert "VIOLATED   slow_until_kitchen at tick 2  [auto:explicit" in out2

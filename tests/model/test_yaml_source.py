@@ -53,3 +53,15 @@ def test_both_readings_of_one_file_report_a_file_that_cannot_be_read(tmp_path: P
         load_yaml(missing)
     missing.write_text("")
     assert isinstance(load_yaml(missing), YMap)
+
+
+def test_a_located_text_keeps_its_location_through_pickle_as_worker_processes_receive_it() -> None:
+    import pickle
+
+    from carve.errors import SourceLocation
+    from carve.model.yaml_source import LocatedText
+
+    text = LocatedText("battery > 20", SourceLocation("c.yaml", 4, 11), "    requires: battery > 20")
+    again = pickle.loads(pickle.dumps(text))
+    assert again == "battery > 20" and isinstance(again, LocatedText)
+    assert (again.location, again.source_line) == (text.location, text.source_line)
