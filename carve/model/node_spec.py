@@ -28,6 +28,8 @@ class NodeSpec:
     required: tuple[str, ...] = ()
     #: The ``BTCPP_format`` versions whose factory registers this ID.
     formats: frozenset[int] = BOTH_FORMATS
+    #: Where a node type that is not carve's own comes from ("the plugin X (file)"); "": carve's.
+    origin: str = ""
 
     def port(self, name: str) -> PortModel | None:
         for port in self.ports:

@@ -8,6 +8,8 @@ has), and makes the loader and the runtime know them for the duration of a block
 
 from __future__ import annotations
 
+import dataclasses
+
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -43,7 +45,8 @@ def node_sources(plugins: Sequence[str] = (), palettes: Sequence[str] = (),
     types = _distinct(loaded)
     models, warnings = _palette_models(palettes)
     sources = list(dict.fromkeys(palettes)) + [plugin.file for plugin in loaded if plugin.file]
-    with model_registry.extended([node_type.spec() for node_type, _ in types], models, sources), \
+    specs = [dataclasses.replace(node_type.spec(), origin=str(plugin)) for node_type, plugin in types]
+    with model_registry.extended(specs, models, sources), \
             runtime_registry.extended({node_type.id: node_type.runner for node_type, _ in types}):
         yield NodeSources(tuple(loaded), warnings)
 

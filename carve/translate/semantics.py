@@ -38,6 +38,7 @@ from carve.translate import budget
 from carve.translate.exprs import SBool, SEnum, SNum, SStr, SymVal, Translator, Unsupported, from_domain, merge, \
     to_term
 from carve.translate.nodes import branching, decorators, leaves, nav2, parallel, sequences, timers
+from carve.model import registry
 from carve.model.semantics import Semantics
 from carve.translate.nodes.sequences import REACTIVE, REACTIVE_3_8, SEQUENCES, SEQUENCES_3_8
 from carve.translate.nodes.timers import TIMERS
@@ -702,7 +703,10 @@ class Unrolling:
             return leaves.tick_leaf(self, node, g)
         run = self.tick_table.get(node.id)
         if run is None:
-            raise self.fail(f"the node type '{node.id}'", node)
+            spec = registry.lookup(node.id, 4) or registry.lookup(node.id, 3)
+            origin = f" of {spec.origin}" if spec is not None and spec.origin else ""
+            raise self.fail(f"the node type '{node.id}'{origin} (no symbolic translation: the explicit engine "
+                            "decides it)", node)
         return run(self, node, g)
 
     # --- shared by the families (carve.translate.nodes) --------------------------------

@@ -55,7 +55,9 @@ def test_the_symbolic_engines_say_unknown_naming_the_plugin_node(engine: str,
     out = capsys.readouterr().out
     assert code == 3
     assert out.startswith("UNKNOWN    normal_speed_to_kitchen")
-    assert "the node type 'RestoreConfig' (restore_speed, " in out and "restore_config.xml:10)" in out
+    assert "the node type 'RestoreConfig' of the plugin " in out and "restore_config.py" in out
+    assert "(no symbolic translation: the explicit engine decides it) (restore_speed, " in out
+    assert "restore_config.xml:10)" in out
 
 
 def test_symbolic_workers_in_other_processes_refuse_it_the_same_way(capsys: pytest.CaptureFixture[str]) -> None:
