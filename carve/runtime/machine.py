@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Callable, Hashable, Protocol
+from typing import TYPE_CHECKING, Any, Callable, Hashable, Mapping, Protocol
 
 from carve.errors import CarveError
 from carve.model.expr import convert_assigned
@@ -75,6 +75,11 @@ class LeafContext(Protocol):
 
     @property
     def now_ms(self) -> int: ...
+
+    @property
+    def blackboard(self) -> Mapping[str, Value]:
+        """Every entry of the tree, by storage key, as it is now (the monitors read it)."""
+        ...
 
     def get_input(self, port: str) -> Value | None: ...
 

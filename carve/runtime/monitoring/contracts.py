@@ -4,7 +4,9 @@ One monitor per leaf with a contract, named ``contract:<leaf>``. For each call o
 leaf in a tick, in the order of the tick (the semantics of :mod:`carve.model.contracts`):
 
 - **start** (ticked while IDLE): ``requires`` must hold in the world at the start of the
-  tick, as the earlier leaves of the tick changed it;
+  tick, as the earlier leaves of the tick changed it, and on the blackboard as the leaf
+  found it (as the nodes before it in the tick wrote it: a Script, a SetBlackboard, an
+  output port), where the explicit engine evaluates it;
 - **RUNNING**: allowed while the leaf may run (``running: true``) and has answered
   RUNNING fewer than ``max_ticks`` times in this run; the monitor is ``pending`` while
   the leaf runs. With the wall clock the skill's promise is one of time: RUNNING only
@@ -23,9 +25,13 @@ leaf in a tick, in the order of the tick (the semantics of :mod:`carve.model.con
   earlier leaves of the tick changed it) or after it, and each of its ``effects`` is
   observed after the tick (an ``any_of`` allows any of its values; an effect that a
   later leaf of the same tick assigns again is not checked). A FAILURE that no outcome
-  declares is allowed only when no outcome was possible. A condition with ``returns``
+  allows is allowed only when neither an outcome nor RUNNING was possible. A condition with ``returns``
   must answer SUCCESS exactly when the expression holds (before or after the tick);
-  effects on variables the observers could not read after the tick are not checked;
+  effects on variables the observers could not read after the tick are not checked.
+  Whatever the world, guards, ``returns`` and effect values read the blackboard as the
+  call found it, and an effect on an entry is observed as the call left it: the
+  blackboard is the tree's, known exactly at every call, and nodes before or after the
+  leaf in the tick may write it;
 - **halt** (halted while RUNNING): the ``on_halt`` effects are observed after it, and
   the skill acknowledged the halt within ``halt_bound_s`` [s].
 
@@ -119,8 +125,6 @@ class ContractMonitors:
         """Checks every call of ``facts`` (a root tick or the halt of the tree); ``faulted`` are the
         leaves whose tick got no answer from their skill, ``failed_halts`` those whose halt did not."""
         report = ContractReport()
-        before_board = dict(facts.before.blackboard)
-        after_board = dict(facts.after.blackboard)
         # the worlds at the start of the tick, as the earlier calls of the tick change them
         previous, start = dict(worlds.previous), dict(worlds.start)
         calls = facts.calls
@@ -130,9 +134,8 @@ class ContractMonitors:
             if contract is None:
                 report.choices.append(LeafChoice(call.uid, call.outcome))
                 continue
-            context = _Call(self, facts, call, contract, (previous, start), worlds.after, before_board, after_board,
-                            later[i] | worlds.stale, call.uid in (failed_halts if call.outcome == "H" else faulted),
-                            report)
+            context = _Call(self, facts, call, contract, (previous, start), worlds.after, later[i] | worlds.stale,
+                            call.uid in (failed_halts if call.outcome == "H" else faulted), report)
             assigned = context.check()
             for target in assigned:
                 if target in worlds.after:
@@ -180,16 +183,15 @@ class _Call:
     """The checks of one call of a leaf with a contract."""
 
     def __init__(self, monitors: ContractMonitors, facts: TickFacts, call: LeafCall, contract: Contract,
-                 before: tuple[dict[str, Value], dict[str, Value]], after: World, before_board: dict[str, Value],
-                 after_board: dict[str, Value], later: frozenset[str], faulted: bool, report: ContractReport) -> None:
+                 before: tuple[dict[str, Value], dict[str, Value]], after: World, later: frozenset[str],
+                 faulted: bool, report: ContractReport) -> None:
         self.m = monitors
         self.facts = facts
         self.call = call
         self.contract = contract
         self.before = before
         self.after = after
-        self.before_board = before_board
-        self.after_board = after_board
+        self.board = call.board  # what the engine reads at the call, world aside
         self.later = later
         self.faulted = faulted
         self.report = report
@@ -199,7 +201,7 @@ class _Call:
         self.m.board.violate(self.m.names[self.call.uid], self.facts.tick, f"{self.node.name} {detail}", self.call.uid)
 
     def holds_before(self, expr: Expr) -> bool:
-        return any(self.m.evaluator.holds(expr, world, self.before_board) for world in self.before)
+        return any(self.m.evaluator.holds(expr, world, self.board) for world in self.before)
 
     def undecided(self, error: EvaluationError) -> None:
         """A check read what the run does not observe: the monitor cannot decide it."""
@@ -252,7 +254,7 @@ class _Call:
         if requires is None:
             return
         start = self.before[1]
-        if not self.m.evaluator.holds(requires, start, self.before_board):
+        if not self.m.evaluator.holds(requires, start, self.board):
             self.report.precondition_violations.append(self.call.uid)
             shown = show_values(requires, start, self.m.evaluator)
             self.violate(f"started while its precondition '{to_source(requires)}' was false"
@@ -289,8 +291,7 @@ class _Call:
 
     def _returns(self, contract: Contract) -> None:
         assert contract.returns is not None
-        expected = self.holds_before(contract.returns), self.m.evaluator.holds(contract.returns, self.after,
-                                                                               self.after_board)
+        expected = self.holds_before(contract.returns), self.m.evaluator.holds(contract.returns, self.after, self.board)
         answered = self.call.outcome == "S"
         if answered not in expected:
             shown = show_values(contract.returns, self.before[1], self.m.evaluator)
@@ -316,9 +317,9 @@ class _Call:
         if contract.kind is LeafKind.CONDITION and not contract.outcomes:
             return None, ()  # a condition without `returns` nor outcomes may answer either
         if not candidates:
-            if letter == "F" and not self._some_outcome_possible():
-                return None, ()  # the contract's default: FAILURE when no outcome is possible
-            self.violate(f"answered {status}, which its contract allows only when no outcome is possible"
+            if letter == "F" and self._fails_by_default(run):
+                return None, ()
+            self.violate(f"answered {status}, which its contract allows only when neither an outcome nor RUNNING is possible"
                          if letter == "F" else f"answered {status}; its contract has no {status} outcome")
             return None, ()
         problems: list[str] = []
@@ -327,16 +328,23 @@ class _Call:
             if problem is None:
                 return index, picks
             problems.append(problem)
+        if letter == "F" and self._fails_by_default(run):
+            return None, ()
         self.violate(f"answered {status}, but {' / '.join(problems)}")
         return None, ()
 
-    def _some_outcome_possible(self) -> bool:
-        return any(o.when is None or self.holds_before(o.when) for o in self.contract.outcomes)
+    def _fails_by_default(self, run: _Run) -> bool:
+        """The contract's default, as the engine has it: FAILURE when neither an outcome (declared
+        FAILURE ones included) nor one more RUNNING answer is possible."""
+        contract = self.contract
+        if contract.can_run and (contract.max_ticks is None or run.count < contract.max_ticks):
+            return False
+        return not any(o.when is None or self.holds_before(o.when) for o in contract.outcomes)
 
     def _happened(self, outcome: Outcome) -> tuple[str | None, tuple[Value, ...]]:
         evaluator = self.m.evaluator
         if outcome.when is not None and not self.holds_before(outcome.when) and \
-                not evaluator.holds(outcome.when, self.after, self.after_board):
+                not evaluator.holds(outcome.when, self.after, self.board):
             shown = show_values(outcome.when, self.after, evaluator)
             return f"its guard '{to_source(outcome.when)}' was false" + (f" ({shown})" if shown else ""), ()
         return self._effects(outcome.effects)
@@ -350,13 +358,13 @@ class _Call:
                 continue
             options: list[Value] = []
             for world in self.before:
-                for option in self.m.evaluator.options(assignment.value, world, self.before_board):
+                for option in self.m.evaluator.options(assignment.value, world, self.board):
                     if not any(same_value(option, o) for o in options):
                         options.append(option)
             observed = self.after.get(target)
             if observed is None:
                 board_key = self.m.evaluator.board_keys.get(target)
-                observed = self.after_board.get(board_key) if board_key is not None else None
+                observed = self.call.board_after.get(board_key) if board_key is not None else None
             if observed is None:
                 raise EvaluationError(f"the effect on {target} cannot be seen: {target} is not observed in this run")
             if not any(same_value(observed, option) for option in options):

@@ -5,7 +5,9 @@ The executor ticks the tree with the real leaves on an observing
 :class:`~carve.runtime.engine.TickResult` already says what the step function did
 beyond the leaf events: every node's returns, the halts of RUNNING nodes, and which
 nodes were ticked while IDLE (``started``). :class:`RecordingLeaves` sits between the
-executor and the leaves and records, in order, each leaf call with its wall time;
+executor and the leaves and records, in order, each leaf call with its wall time and
+copies of the blackboard as the call found and left it (a contract is about the entries at
+the call, which the nodes before it in the tick may have written, as the engine has it);
 :func:`observed_facts` puts the two together as the tick's :class:`TickFacts` (the
 calls must be the result's leaf events, one for one, or :class:`FactsMismatch`).
 
@@ -38,6 +40,8 @@ class Answer:
 
     uid: int
     outcome: str
+    board: Mapping[str, Value]  # the blackboard (storage keys) when the call was made
+    board_after: Mapping[str, Value]  # and when it returned
     seconds: float = 0.0  # wall time of the call [s]
     at_s: float = 0.0  # when the call was made, on the recording's clock [s]
 
@@ -50,6 +54,8 @@ class LeafCall:
     outcome: str  # S F R, or H (halted while RUNNING)
     started: bool  # ticked while IDLE
     seconds: float  # wall time of the real call [s]
+    board: Mapping[str, Value]  # the blackboard (storage keys) when the call was made
+    board_after: Mapping[str, Value]  # and when it returned
     at_s: float = 0.0  # when the real call was made, on the recording's clock [s]
 
 
@@ -98,7 +104,7 @@ def initial_facts(state: TreeState) -> TickFacts:
 
 class RecordingLeaves:
     """The executor's ``Leaves``: forwards to ``inner`` and records every call in order, with when
-    it was made and its wall time, on ``clock`` [s].
+    it was made and its wall time, on ``clock`` [s], and copies of the blackboard before and after it.
 
     ``begin_tick``/``end_tick`` are passed on to ``inner`` when it has them.
     """
@@ -119,18 +125,21 @@ class RecordingLeaves:
             self._end()
 
     def tick(self, context: LeafContext) -> Status:
+        board = dict(context.blackboard)
         start = self._clock()
         status = self.inner.tick(context)
         seconds = self._clock() - start
         letter = _LETTER.get(status)
         if letter is not None:  # anything else: the engine raises a TickError at the leaf
-            self._answers.append(Answer(context.node.uid, letter, seconds, start))
+            self._answers.append(Answer(context.node.uid, letter, board, dict(context.blackboard), seconds, start))
         return status
 
     def halt(self, context: LeafContext) -> None:
+        board = dict(context.blackboard)
         start = self._clock()
         self.inner.halt(context)
-        self._answers.append(Answer(context.node.uid, "H", self._clock() - start, start))
+        self._answers.append(Answer(context.node.uid, "H", board, dict(context.blackboard), self._clock() - start,
+                                    start))
 
     def take(self) -> list[Answer]:
         """The calls since the last ``take``, oldest first."""
@@ -154,7 +163,8 @@ def observed_facts(tick: int, before: TreeState, after: TreeState, result: TickR
         if answer.uid != uid or answer.outcome != outcome:
             raise FactsMismatch(f"tick {tick}: the leaf event {uid}:{outcome} was recorded as "
                                 f"{answer.uid}:{answer.outcome}")
-        calls.append(LeafCall(uid, outcome, code != HALTED and next(starts), answer.seconds, answer.at_s))
+        calls.append(LeafCall(uid, outcome, code != HALTED and next(starts), answer.seconds, answer.board,
+                              answer.board_after, answer.at_s))
     returned = dict(result.returned)
     passes = tuple(tuple((uid, _OUTCOMES[code]) for uid, code in events) for events in result.raw_passes)
     return TickFacts(tick, before.now_ms, int(result.status), before, after, tuple(calls), passes, returned,
@@ -182,7 +192,7 @@ class _HaltReplay:
         if answer.uid != uid or answer.outcome != "H":
             raise FactsMismatch(f"the replayed halt halts leaf {uid}; the recorded call was leaf {answer.uid} "
                                 f"({answer.outcome})")
-        self.calls.append(LeafCall(uid, "H", False, answer.seconds, answer.at_s))
+        self.calls.append(LeafCall(uid, "H", False, answer.seconds, answer.board, answer.board_after, answer.at_s))
 
 
 class Shadow:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Mapping
+
 from carve.model.expr import compile_program, parse_script
 from carve.model.ir import Node, PortKind
 from carve.runtime.machine import HALTED, Machine, TickError
@@ -129,6 +131,10 @@ class ExternalLeafRunner(Runner):
     @property
     def now_ms(self) -> int:
         return self.m.now_ms
+
+    @property
+    def blackboard(self) -> Mapping[str, Value]:
+        return self.m.blackboard
 
     def get_input(self, port: str) -> Value | None:
         reader = self._readers.get(port)
