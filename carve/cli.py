@@ -167,6 +167,7 @@ def _verify(args: argparse.Namespace) -> int:
     jobs = collect(args.paths)
     _check_output("--output", args.output)
     _check_output("--trace-out", args.trace_out, makes_directories=len(jobs.pairs) > 1)  # many trees: a directory
+    _check_output("--html", args.html, makes_directories=len(jobs.pairs) > 1)
     chatter = io.StringIO() if args.quiet else sys.stderr  # --quiet: no notes, warnings nor lints
     for tree in jobs.unpaired:
         print(f"note: {tree} is left out: no properties file of its name beside it", file=chatter)
@@ -186,6 +187,8 @@ def _verify(args: argparse.Namespace) -> int:
         print(text)
     if args.trace_out:
         output.write_traces(outcome, args.trace_out)
+    if args.html:
+        output.write_html(outcome, args.html)
     return output.exit_code(outcome, args.allow_bounded)
 
 
@@ -216,6 +219,7 @@ def _replay(args: argparse.Namespace) -> int:
     from carve.runtime.machine import TickMode
     from carve.runtime.trace import incomplete, locate, read_jsonl
 
+    _check_output("--html", args.html)
     trace = read_jsonl(args.trace)
     for note in incomplete(trace, args.trace):
         print(f"note: {note}")
@@ -244,6 +248,12 @@ def _replay(args: argparse.Namespace) -> int:
         Semantics.BTCPP_3_8 if mode is TickMode.ROOT else Semantics.BTCPP_4_10)
     tree = _with_enums(tree, args.enum, properties)
     bound, props = load_for_tree(properties, tree)
+    if args.html:  # the page shows the trace as recorded, whether it replays or not
+        from carve.report.html_view import render_html
+
+        described = [p.description for p in props.properties if p.name == trace.property]
+        Path(args.html).write_text(render_html(trace, tree, description=described[0] if described else ""),
+                                   encoding="utf-8")
     if trace.property is None:  # a run's trace (carve run --trace-out): step it through the model
         from carve.runtime.run_replay import replay_run
 
@@ -445,6 +455,10 @@ def build_parser() -> argparse.ArgumentParser:
     verify.add_argument("--output", help="write the report to this file instead of standard output")
     verify.add_argument("--trace-out", help="write the first counterexample (or witness) as JSON lines; with many "
                                             "trees a directory, one file per tree")
+    verify.add_argument("--html", metavar="FILE",
+                        help="write the first counterexample (or witness) as a self-contained HTML page: the "
+                             "tree coloured tick by tick, with a slider; with many trees a directory, one file "
+                             "per tree")
     verify.add_argument("--cache", metavar="DIR",
                         help="keep definite verdicts in DIR and reuse them while the tree, its includes, "
                              "properties, contracts, settings and carve itself are byte for byte the same")
@@ -466,6 +480,8 @@ def build_parser() -> argparse.ArgumentParser:
     replay.add_argument("trace", help="trace file written by carve verify --trace-out or carve run (JSON lines); a "
                                       "trace cut by a killed run replays as far as it goes, and says so")
     replay.add_argument("--properties", help="properties file (default: the one named in the trace)")
+    replay.add_argument("--html", metavar="FILE", help="also write the trace as a self-contained HTML page (the "
+                                                       "tree coloured tick by tick, with a slider)")
     replay.set_defaults(run=_replay)
 
     skills = _command(commands, "skills", "skill servers: 'carve skills serve CONFIG'")

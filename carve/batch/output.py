@@ -15,7 +15,7 @@ from typing import Any, Sequence
 from carve.batch.cache import CACHED
 from carve.batch.session import TreeReport
 from carve.check import reports
-from carve.check.verdict import Verdict
+from carve.check.verdict import CheckResult, Verdict
 from carve.runtime.trace import write_jsonl
 
 #: Exit code of bad input (as for every command).
@@ -88,16 +88,44 @@ def write_traces(outcome: Sequence[TreeReport], target: str) -> list[str]:
     """Each tree's first counterexample or witness: at ``target`` for one tree, else in
     the directory ``target`` as ``<tree path>.jsonl``. The files written, in order."""
     written = []
-    alone = len(outcome) == 1
-    for report in outcome:
-        traced = [r.trace for r in report.results if r.trace is not None and r.trace.steps]
-        if not traced:
-            continue
-        if alone:
-            path = Path(target)
-        else:
-            Path(target).mkdir(parents=True, exist_ok=True)
-            path = Path(target) / (re.sub(r"[^A-Za-z0-9_.-]+", "_", report.job.tree.strip("./")) + ".jsonl")
-        write_jsonl(traced[0], path)
+    for report, first in _first_traced(outcome):
+        path = _per_tree(report, target, len(outcome) == 1, ".jsonl")
+        write_jsonl(first.trace, path)  # type: ignore[arg-type]
         written.append(str(path))
     return written
+
+
+def write_html(outcome: Sequence[TreeReport], target: str) -> list[str]:
+    """Each tree's first counterexample or witness as a self-contained HTML page
+    (:mod:`carve.report.html_view`): at ``target`` for one tree, else in the directory
+    ``target`` as ``<tree path>.html``. The files written, in order."""
+    from carve.report.html_view import render_html  # only this option needs the page's template
+
+    written = []
+    for report, first in _first_traced(outcome):
+        if report.loaded is None:
+            continue
+        path = _per_tree(report, target, len(outcome) == 1, ".html")
+        page = render_html(first.trace, report.loaded.tree,  # type: ignore[arg-type]
+                           description=first.property.description, summary=reports.summary_line(first))
+        path.write_text(page, encoding="utf-8")
+        written.append(str(path))
+    return written
+
+
+def _first_traced(outcome: Sequence[TreeReport]) -> list[tuple[TreeReport, CheckResult]]:
+    """Each tree with the first of its results that has a counterexample or a witness."""
+    found = []
+    for report in outcome:
+        traced = [r for r in report.results if r.trace is not None and r.trace.steps]
+        if traced:
+            found.append((report, traced[0]))
+    return found
+
+
+def _per_tree(report: TreeReport, target: str, alone: bool, suffix: str) -> Path:
+    """``target`` itself for one tree; else a file in the directory ``target`` named by the tree's path."""
+    if alone:
+        return Path(target)
+    Path(target).mkdir(parents=True, exist_ok=True)
+    return Path(target) / (re.sub(r"[^A-Za-z0-9_.-]+", "_", report.job.tree.strip("./")) + suffix)
