@@ -49,7 +49,6 @@ from __future__ import annotations
 
 import dataclasses
 import queue
-import signal
 import sys
 import threading
 import time
@@ -72,7 +71,8 @@ from carve.monitor.steps import ObservedStep, Segmenter, unseen_ticks
 from carve.monitor.structure import check_same_tree
 from carve.monitor.unpack import Unpacked
 from carve.runtime.elide import printable
-from carve.runtime.executor import STOP_SIGNALS, TickRecord
+from carve.runtime.executor import TickRecord
+from carve.runtime.stop_signals import OnStopSignals
 from carve.runtime.machine import TickMode
 from carve.runtime.monitoring.facts import Answer
 from carve.runtime.monitoring.run_monitor import MonitorSettings, RunMonitor
@@ -554,25 +554,14 @@ def _tick_line(step: TraceStep, at_ms: int) -> str:
     return f"{step.tick:>4} @{at_ms}ms {text[len(str(step.tick)) + 1:]}" + (" (halt)" if step.root == "IDLE" else "")
 
 
-class _StopSignals:
+class _StopSignals(OnStopSignals):
     """On the main thread, SIGINT, SIGTERM and SIGHUP end the monitor after the step under way, with the summary."""
 
     def __init__(self, monitor: Monitor) -> None:
         self.monitor = monitor
-        self._previous: dict[signal.Signals, object] = {}
 
-    def __enter__(self) -> _StopSignals:
-        if threading.current_thread() is threading.main_thread():
-            for signum in STOP_SIGNALS:
-                self._previous[signum] = signal.signal(signum, self._handle)
-        return self
-
-    def _handle(self, signum: int, frame: object) -> None:
-        self.monitor.request_stop(STOP_SIGNALS.get(signal.Signals(signum), f"signal {signum}"))
-
-    def __exit__(self, *exc: object) -> None:
-        for signum, previous in self._previous.items():
-            signal.signal(signum, previous if previous is not None else signal.SIG_DFL)  # type: ignore[arg-type]
+    def on_signal(self, reason: str) -> None:
+        self.monitor.request_stop(reason)
 
 
 def monitor_command(options: MonitorOptions, out: IO[str] | None = None, err: IO[str] | None = None) -> int:

@@ -34,11 +34,9 @@ properties for one root tick) are told when each root tick starts and ends.
 from __future__ import annotations
 
 import gc
-import signal
 import threading
 import time
 from dataclasses import dataclass, field
-from types import FrameType
 from typing import Callable, Protocol, Sequence
 
 from carve.model.ir import Tree
@@ -47,6 +45,7 @@ from carve.runtime.engine import Engine, TickResult
 from carve.runtime.machine import LeafEvent, Leaves, TickError, TickMode
 from carve.runtime.state import TreeState, Value
 from carve.runtime.status import Status
+from carve.runtime.stop_signals import OnStopSignals
 
 
 @dataclass(frozen=True, slots=True)
@@ -220,30 +219,13 @@ class _QuietCollector:
                 gc.enable()
 
 
-#: The signals that stop a run as Ctrl-C does, and the reason each gives.
-STOP_SIGNALS: dict[signal.Signals, str] = {signal.SIGINT: "interrupted (Ctrl-C)",
-                                           signal.SIGTERM: "terminated (SIGTERM)",
-                                           signal.SIGHUP: "hung up (SIGHUP)"}
-
-
-class _interrupts_request_stop:
+class _interrupts_request_stop(OnStopSignals):
     """While running on the main thread, Ctrl-C (SIGINT), SIGTERM and SIGHUP ask for a clean
-    stop (:data:`STOP_SIGNALS`); a second one while the tree halts changes nothing (the
+    stop (:data:`~carve.runtime.stop_signals.STOP_SIGNALS`); a second one while the tree halts changes nothing (the
     halt is bounded by the leaves' timeouts)."""
 
     def __init__(self, executor: Executor) -> None:
         self._executor = executor
-        self._previous: dict[signal.Signals, object] = {}
 
-    def __enter__(self) -> None:
-        if threading.current_thread() is threading.main_thread():
-            for signum in STOP_SIGNALS:
-                self._previous[signum] = signal.signal(signum, self._handle)
-
-    def _handle(self, signum: int, frame: FrameType | None) -> None:
-        self._executor.request_stop(STOP_SIGNALS.get(signal.Signals(signum), f"signal {signum}"))
-
-    def __exit__(self, *exc: object) -> None:
-        for signum, previous in self._previous.items():
-            signal.signal(signum, previous if previous is not None else signal.SIG_DFL)  # type: ignore[arg-type]
-        self._previous = {}
+    def on_signal(self, reason: str) -> None:
+        self._executor.request_stop(reason)

@@ -59,9 +59,7 @@ from __future__ import annotations
 
 import dataclasses
 import importlib.resources
-import signal
 import sys
-import threading
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Callable, Sequence
@@ -74,7 +72,8 @@ from carve.model.semantics import Semantics
 from carve.model.xml_loader import load_tree
 from carve.runtime.clock import Clock, SimulatedClock, WallClock
 from carve.runtime.elide import PRINTED, elide, printable
-from carve.runtime.executor import STOP_SIGNALS, Executor, RunSummary, TickObserver
+from carve.runtime.executor import Executor, RunSummary, TickObserver
+from carve.runtime.stop_signals import OnStopSignals
 from carve.runtime.machine import TickMode
 from carve.runtime.monitoring.facts import RecordingLeaves
 from carve.runtime.monitoring.propagation import tree_servers
@@ -537,7 +536,7 @@ class Interrupted(KeyboardInterrupt):
     """A stop signal before the first tick: the skills are stopped, then the run ends as on Ctrl-C (exit code 130)."""
 
 
-class _StopSignals:
+class _StopSignals(OnStopSignals):
     """On the main thread, SIGTERM, SIGHUP and SIGINT all stop ``run`` as Ctrl-C does.
 
     While the skills start (before the executor exists): :class:`Interrupted` (once: a
@@ -551,16 +550,8 @@ class _StopSignals:
     def __init__(self, run: Run) -> None:
         self.run = run
         self.received: list[str] = []
-        self._previous: dict[signal.Signals, object] = {}
 
-    def __enter__(self) -> _StopSignals:
-        if threading.current_thread() is threading.main_thread():
-            for signum in STOP_SIGNALS:
-                self._previous[signum] = signal.signal(signum, self._handle)
-        return self
-
-    def _handle(self, signum: int, frame: object) -> None:
-        reason = STOP_SIGNALS.get(signal.Signals(signum), f"signal {signum}")
+    def on_signal(self, reason: str) -> None:
         self.received.append(reason)
         executor = self.run.executor
         if executor is None:
@@ -570,10 +561,6 @@ class _StopSignals:
         executor.request_stop(reason)
         if self.run.groot2 is not None:  # and --groot2-linger-s ends
             self.run.groot2.stop_lingering()
-
-    def __exit__(self, *exc: object) -> None:
-        for signum, previous in self._previous.items():
-            signal.signal(signum, previous if previous is not None else signal.SIG_DFL)  # type: ignore[arg-type]
 
 
 def _bounded(exc: CarveError) -> CarveError:
