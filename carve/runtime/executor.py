@@ -221,8 +221,8 @@ class _QuietCollector:
 
 class _interrupts_request_stop(OnStopSignals):
     """While running on the main thread, Ctrl-C (SIGINT), SIGTERM and SIGHUP ask for a clean
-    stop (:data:`~carve.runtime.stop_signals.STOP_SIGNALS`); a second one while the tree halts changes nothing (the
-    halt is bounded by the leaves' timeouts)."""
+    stop (:data:`~carve.runtime.stop_signals.STOP_SIGNALS`); a second one while the tree
+    halts changes nothing (the halt is bounded by the leaves' timeouts)."""
 
     def __init__(self, executor: Executor) -> None:
         self._executor = executor
