@@ -19,6 +19,7 @@ from carve.errors import CarveError
 from carve.model import registry as model_registry
 from carve.model.ir import LoadWarning, NodeModel
 from carve.model.xml_loader import read_palette
+from carve.plugins.guard import guarded
 from carve.plugins.loading import Plugin, installed_plugins, load_plugin
 from carve.plugins.node_type import NodeType
 from carve.runtime import registry as runtime_registry
@@ -47,7 +48,8 @@ def node_sources(plugins: Sequence[str] = (), palettes: Sequence[str] = (),
     sources = list(dict.fromkeys(palettes)) + [plugin.file for plugin in loaded if plugin.file]
     specs = [dataclasses.replace(node_type.spec(), origin=str(plugin)) for node_type, plugin in types]
     with model_registry.extended(specs, models, sources), \
-            runtime_registry.extended({node_type.id: node_type.runner for node_type, _ in types}):
+            runtime_registry.extended({node_type.id: guarded(node_type.runner, node_type.id, plugin)
+                                       for node_type, plugin in types}):
         yield NodeSources(tuple(loaded), warnings)
 
 

@@ -198,3 +198,20 @@ def test_an_installed_plugin_named_with_plugin_too_is_used_once(tmp_path: Path, 
     monkeypatch.delitem(sys.modules, "twice_turns", raising=False)
     assert main(["tick", tree, "--script", script, "--ticks", "1", "--plugin", "twice_turns"]) == 0
     assert capsys.readouterr().out.splitlines()[1:] == ["1 SUCCESS a:S"]
+
+
+#: TakeTurns with a slip in its tick: on the second child's turn it divides by zero.
+SLIPPING = TAKE_TURNS.replace("        result = self.children[turn].execute()\n",
+                              "        result = self.children[turn].execute()\n        1 / (turn - 1)\n")
+
+
+def test_a_plugin_whose_tick_raises_is_bad_input_naming_the_plugin_and_its_line_not_a_bug_of_carve(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    plugin, tree, script = _files(tmp_path, SLIPPING)
+    # tick 1: turns a:S (turn 0); tick 2: b:F, then the slip (turn 1): carve stops, blaming the plugin
+    code = main(["tick", tree, "--script", script, "--ticks", "3", "--plugin", plugin])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert "Traceback" not in err and "internal error" not in err
+    assert f"TakeTurns's tick in the plugin {plugin}" in err and "ZeroDivisionError" in err
+    assert f"{plugin}:" in err and "t.xml:2" in err
