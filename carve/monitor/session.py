@@ -527,14 +527,7 @@ class Monitor:
         print(f"monitors: {counts['satisfied']} satisfied, {counts[VIOLATED]} violated, {counts[PENDING]} pending",
               file=out)
         for verdict in verdicts:
-            detail = ""
-            if verdict.state == VIOLATED:
-                more = f" (+{verdict.violations - 1} more)" if verdict.violations > 1 else ""
-                at = f" ({verdict.line})" if verdict.line else ""
-                detail = f" at tick {verdict.since}: {printable(verdict.detail or '')}{at}{more}"
-            elif verdict.state == PENDING:
-                detail = f" since tick {verdict.since}" + (f": {printable(verdict.detail)}" if verdict.detail else "")
-            print(f"  {verdict.state:<9} {verdict.name}{detail}", file=out)
+            print(verdict.summary_line(), file=out)
         for note in self.notes:
             print(f"note: {note}", file=out)
         print(f"trace: {self.trace_path} (carve replay {self.trace_path})", file=out)

@@ -474,15 +474,7 @@ class Run:
         properties = self.monitor.properties
         liveness = {p.name for p in properties.liveness()} - set(properties.undecided()) if properties else set()
         for verdict in verdicts:
-            detail = ""
-            if verdict.state == VIOLATED:
-                more = f" (+{verdict.violations - 1} more)" if verdict.violations > 1 else ""
-                at = f" ({verdict.line})" if verdict.line else ""
-                detail = f" at tick {verdict.since}: {printable(verdict.detail or '')}{at}{more}"
-            elif verdict.state == PENDING:
-                detail = f" ({printable(verdict.detail or '')} when the run ended)" if verdict.name in liveness \
-                    else f" since tick {verdict.since}" + (f": {printable(verdict.detail)}" if verdict.detail else "")
-            print(f"  {verdict.state:<9} {verdict.name}{detail}", file=out)
+            print(verdict.summary_line(pending_at_end=verdict.name in liveness), file=out)
         stats = [s for s in self.monitor.propagation.stats.values() if s.latencies_s or s.faults]
         if stats:
             print("tick propagation (sent -> answered):", file=out)

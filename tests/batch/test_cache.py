@@ -15,6 +15,7 @@ from carve.batch.jobs import Job
 from carve.batch.output import render
 from carve.batch.session import VerifySettings, verify_all
 from carve.check.verdict import Verdict
+from carve.errors import CarveError
 
 ROOT = Path(__file__).parent.parent.parent
 
@@ -96,5 +97,5 @@ def test_the_key_depends_on_the_paths_named_and_on_every_setting(mission: Job) -
 
 def test_a_cache_path_that_is_a_file_is_refused(tmp_path: Path) -> None:
     (tmp_path / "file").write_text("")
-    with pytest.raises(Exception, match="is a file, not a directory"):
+    with pytest.raises(CarveError, match="is a file, not a directory"):
         ResultCache(tmp_path / "file")

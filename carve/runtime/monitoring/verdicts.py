@@ -62,6 +62,19 @@ class Verdict:
     def record(self) -> MonitorRecord:
         return MonitorRecord(self.name, self.state, self.since, self.node, self.line, self.detail)
 
+    def summary_line(self, pending_at_end: bool = False) -> str:
+        """The verdict's line in a run's summary; ``pending_at_end``: a liveness property
+        still waiting when the run ended (what it waits for, not since when)."""
+        detail = ""
+        if self.state == VIOLATED:
+            more = f" (+{self.violations - 1} more)" if self.violations > 1 else ""
+            at = f" ({self.line})" if self.line else ""
+            detail = f" at tick {self.since}: {printable(self.detail or '')}{at}{more}"
+        elif self.state == PENDING:
+            detail = f" ({printable(self.detail or '')} when the run ended)" if pending_at_end \
+                else f" since tick {self.since}" + (f": {printable(self.detail)}" if self.detail else "")
+        return f"  {self.state:<9} {self.name}{detail}"
+
 
 class Board:
     """The verdicts of every monitor of a run, in the order they were added."""
